@@ -1,0 +1,11 @@
+//! polypack: dense packings of polydisperse discs by geometric deposition, after Voivret,
+//! Radjaï, Delenne & El Youssoufi, *Space-filling properties of polydisperse granular media*,
+//! Phys. Rev. E 76, 021301 (2007), streamed as they are built.
+//!
+//! The science core ([`geometry`], [`psd`], [`deposit`], [`analysis`]) has no middleware
+//! dependency.
+
+pub mod geometry;
+pub mod rng;
+pub mod validate;
+pub mod psd;
