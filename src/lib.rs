@@ -5,7 +5,8 @@
 //! The science core ([`geometry`], [`psd`], [`deposit`], [`analysis`]) has no middleware
 //! dependency.
 
+pub mod analysis;
 pub mod geometry;
+pub mod psd;
 pub mod rng;
 pub mod validate;
-pub mod psd;

@@ -6,7 +6,7 @@
 //! (reach > L/2) every periodic image of a disc within `reach` is reported, each once, with its
 //! own x shift. Cost of a query is proportional to the number of discs in the visited cells.
 
-use crate::geometry::PeriodicBox;
+use crate::geometry::{Particle, PeriodicBox};
 
 /// One stored centre: wrapped abscissa, height, radius and index in the input slice.
 #[derive(Clone, Copy, Debug)]
@@ -48,23 +48,24 @@ pub struct CellList {
 }
 
 impl CellList {
-    /// Bin discs given as `(x, y, r)` (x is wrapped into `[0, L)`) into cells at least
-    /// `cell_size` (> 0, same length unit) on a side. The grid never has more cells than about
-    /// four per disc: `cell_size` is enlarged if needed so memory stays O(N).
-    pub fn new(discs: &[(f64, f64, f64)], bx: PeriodicBox, cell_size: f64) -> Self {
-        let (y_min, y_max) = discs
+    /// Bin the centres of `particles` (finite coordinates; x is wrapped into `[0, L)`) into
+    /// cells at least `cell_size` (same length unit) on a side. The grid never has more cells
+    /// than about four per disc: `cell_size` is enlarged if needed so memory stays O(N).
+    pub fn new(particles: &[Particle], bx: PeriodicBox, cell_size: f64) -> Self {
+        let (y_min, y_max) = particles
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| {
-                (lo.min(d.1), hi.max(d.1))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.y), hi.max(p.y))
             });
-        let (y_min, y_max) = if discs.is_empty() {
+        let (y_min, y_max) = if particles.is_empty() {
             (0.0, 0.0)
         } else {
             (y_min, y_max)
         };
         let height = y_max - y_min;
-        let max_cells = 4 * discs.len().max(1);
-        let mut size = cell_size;
+        let max_cells = 4 * particles.len().max(1);
+        // Never below L / max_cells, so a zero or NaN request cannot stall the loop.
+        let mut size = cell_size.max(bx.width / max_cells as f64);
         while ((bx.width / size).floor().max(1.0) * ((height / size).floor() + 1.0))
             > max_cells as f64
         {
@@ -81,15 +82,11 @@ impl CellList {
             cell_h: size,
             y_min,
             start: vec![0; nx * ny + 1],
-            entries: Vec::with_capacity(discs.len()),
+            entries: Vec::new(),
         };
-        let cells: Vec<usize> = discs
+        let cells: Vec<usize> = particles
             .iter()
-            .map(|&(x, y, _)| {
-                let ix = list.column(bx.wrap(x));
-                let iy = list.row(y);
-                iy * nx + ix
-            })
+            .map(|p| list.row(p.y) * nx + list.column(bx.wrap(p.x)))
             .collect();
         for &c in &cells {
             list.start[c + 1] += 1;
@@ -104,17 +101,25 @@ impl CellList {
             r: 0.0,
             index: 0,
         };
-        list.entries = vec![placeholder; discs.len()];
-        for (i, (&c, &(x, y, r))) in cells.iter().zip(discs).enumerate() {
+        list.entries = vec![placeholder; particles.len()];
+        for (i, (&c, p)) in cells.iter().zip(particles).enumerate() {
             list.entries[fill[c]] = Entry {
-                x: bx.wrap(x),
-                y,
-                r,
+                x: bx.wrap(p.x),
+                y: p.y,
+                r: 0.5 * p.diameter,
                 index: i as u32,
             };
             fill[c] += 1;
         }
         list
+    }
+
+    /// The cell list used for a whole packing: cells as wide as the number-mean diameter,
+    /// so that a disc of mean size has about one neighbour per cell.
+    pub fn for_packing(particles: &[Particle], bx: PeriodicBox) -> Self {
+        let n = particles.len().max(1) as f64;
+        let mean_d = particles.iter().map(|p| p.diameter).sum::<f64>() / n;
+        Self::new(particles, bx, mean_d)
     }
 
     fn column(&self, x: f64) -> usize {
@@ -176,23 +181,26 @@ mod tests {
     #[test]
     fn matches_brute_force_with_images() {
         let bx = PeriodicBox::new(3.0);
-        let discs: Vec<(f64, f64, f64)> = (0..40)
-            .map(|k| {
-                let k = k as f64;
-                ((k * 0.737) % 3.0, (k * 0.413) % 5.0, 0.1)
+        let discs: Vec<Particle> = (0..40)
+            .map(|k| Particle {
+                id: k,
+                x: (k as f64 * 0.737) % 3.0,
+                y: (k as f64 * 0.413) % 5.0,
+                diameter: 0.2,
+                supports: [None, None],
             })
             .collect();
         let cl = CellList::new(&discs, bx, 0.5);
-        for &(x, y, _) in &discs {
+        for &Particle { x, y, .. } in &discs {
             let reach = 4.2;
             let mut got = Vec::new();
             cl.for_each_within(x, y, reach, |n| got.push((n.index, n.shift)));
             got.sort();
             let mut want = Vec::new();
-            for (j, &(xj, yj, _)) in discs.iter().enumerate() {
+            for (j, pj) in discs.iter().enumerate() {
                 for s in -3i64..=3 {
-                    let dx = xj + s as f64 * 3.0 - x;
-                    let dy = yj - y;
+                    let dx = pj.x + s as f64 * 3.0 - x;
+                    let dy = pj.y - y;
                     if dx * dx + dy * dy <= reach * reach {
                         want.push((j as u32, s));
                     }

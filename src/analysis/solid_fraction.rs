@@ -6,15 +6,17 @@
 //! overlap (as in any deposited packing); overlapping parts would be counted twice.
 
 use crate::geometry::Particle;
+use rayon::prelude::*;
 
 /// Area of the part of a disc of radius `r` centred at height `cy` lying below height `t`
 /// (0 below the disc, `π r²` above it).
 pub fn disc_area_below(cy: f64, r: f64, t: f64) -> f64 {
     let h = (t - (cy - r)).clamp(0.0, 2.0 * r);
-    // Circular segment of height h: r² acos((r−h)/r) − (r−h)·sqrt(2rh − h²).
+    // Circular segment of height h: r²·φ − (r−h)·w with half-chord w = sqrt(h(2r − h)) and
+    // half-angle φ = atan2(w, r − h) (atan2 stays accurate for thin segments, acos does not).
     let c = r - h;
-    let cos = (c / r).clamp(-1.0, 1.0);
-    r * r * cos.acos() - c * (h * (2.0 * r - h)).max(0.0).sqrt()
+    let w = (h * (2.0 * r - h)).max(0.0).sqrt();
+    r * r * w.atan2(c) - c * w
 }
 
 /// Area of the part of a disc (centre height `cy`, radius `r`) inside the band `[y0, y1]`.
@@ -28,7 +30,7 @@ pub fn disc_area_in_band(cy: f64, r: f64, y0: f64, y1: f64) -> f64 {
 /// Total solid area (length²) of all disc parts inside the band `[y0, y1]`, over one period.
 pub fn solid_area_in_band(particles: &[Particle], y0: f64, y1: f64) -> f64 {
     particles
-        .iter()
+        .par_iter()
         .map(|p| disc_area_in_band(p.y, 0.5 * p.diameter, y0, y1))
         .sum()
 }
@@ -57,5 +59,31 @@ mod tests {
     fn band_from_centre() {
         let a = disc_area_in_band(0.0, 1.0, 0.0, 0.5);
         assert!((a - (3f64.sqrt() / 4.0 + PI / 6.0)).abs() < 1e-14, "{a}");
+    }
+
+    /// Band [1, 3] in a box of width 5: a unit-radius disc wholly inside (π), a unit-radius
+    /// disc centred on y = 1 (upper half, π/2) and a disc of radius ½ centred on y = 3 that
+    /// straddles x = 0 / L (lower half, π/8): ρ = (13π/8)/(5·2) = 13π/80.
+    #[test]
+    fn hand_placed_band() {
+        let d = |x: f64, y: f64, diameter: f64| Particle {
+            id: 0,
+            x,
+            y,
+            diameter,
+            supports: [None, None],
+        };
+        let ps = [d(1.0, 2.0, 2.0), d(3.5, 1.0, 2.0), d(4.8, 3.0, 1.0)];
+        let rho = solid_fraction_in_band(&ps, 5.0, 1.0, 3.0);
+        assert!((rho - 13.0 * PI / 80.0).abs() < 1e-15, "{rho}");
+    }
+
+    /// A segment of height 1e−12·r: about (4√2/3)·r²·(1e−12)^{3/2}, accurate to a few ulps.
+    #[test]
+    fn thin_segment_accuracy() {
+        let h: f64 = 1e-12;
+        let a = disc_area_below(0.0, 1.0, -1.0 + h);
+        let want = 4.0 * 2f64.sqrt() / 3.0 * h.powf(1.5) * (1.0 - 0.15 * h);
+        assert!(((a - want) / want).abs() < 1e-3, "{a} vs {want}");
     }
 }

@@ -6,6 +6,7 @@
 //! exactly (circle–circle intersections) by divide-and-conquer merging of envelopes after an
 //! exact, conservative culling of the discs that cannot reach the surface. Cost O(N log N).
 
+use super::AnalysisError;
 use crate::geometry::{Particle, PeriodicBox};
 
 /// One periodic image of a disc's upper cap, restricted to `[0, L]`.
@@ -211,18 +212,85 @@ fn circle_crossings(c1: &Cap, c2: &Cap) -> impl Iterator<Item = f64> {
     xs.into_iter().filter(|x| x.is_finite())
 }
 
-/// The bulk window `[y0, y1]` with `y0 = bottom_margin·d_max` and
+/// The bulk window `[y0, y1]` (lengths) with `y0 = bottom_margin·d_max` and
 /// `y1 = min_x H(x) − top_margin·d_max` (margins in units of the largest diameter `d_max`).
-/// The window may come out empty or inverted (`y1 ≤ y0`); callers must check.
+/// An empty or inverted window (`y1 ≤ y0`, including an empty packing) is an error.
 pub fn bulk_window(
     particles: &[Particle],
     bx: PeriodicBox,
     bottom_margin: f64,
     top_margin: f64,
-) -> [f64; 2] {
+) -> Result<[f64; 2], AnalysisError> {
     let d_max = particles.iter().map(|p| p.diameter).fold(0.0, f64::max);
-    [
-        bottom_margin * d_max,
-        min_surface_height(particles, bx) - top_margin * d_max,
-    ]
+    let h_min = min_surface_height(particles, bx);
+    let y0 = bottom_margin * d_max;
+    let y1 = h_min - top_margin * d_max;
+    if y1 > y0 {
+        Ok([y0, y1])
+    } else {
+        Err(AnalysisError::EmptyWindow { y0, y1, h_min })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn disc(x: f64, y: f64, d: f64) -> Particle {
+        Particle {
+            id: 0,
+            x,
+            y,
+            diameter: d,
+            supports: [None, None],
+        }
+    }
+
+    /// Two unit-radius discs at x = 0.5 and 2 in a box of width 3 (1.5 apart both ways): the
+    /// caps cross at x = 1.25 and 2.75, where H = 1 + sqrt(1 − 0.75²).
+    #[test]
+    fn two_caps_hand_case() {
+        let ps = [disc(0.5, 1.0, 2.0), disc(2.0, 1.0, 2.0)];
+        let bx = PeriodicBox::new(3.0);
+        let want = 1.0 + (1.0f64 - 0.5625).sqrt();
+        assert!((min_surface_height(&ps, bx) - want).abs() < 1e-14);
+        assert!((surface_height(&ps, bx, 2.75) - want).abs() < 1e-14);
+        let w = bulk_window(&ps, bx, 0.1, 0.1).unwrap();
+        assert!((w[0] - 0.2).abs() < 1e-15 && (w[1] - (want - 0.2)).abs() < 1e-14);
+        assert!(matches!(
+            bulk_window(&ps, bx, 2.0, 2.0),
+            Err(AnalysisError::EmptyWindow { .. })
+        ));
+    }
+
+    /// A gap in the cover makes the minimum 0 (the floor shows through).
+    #[test]
+    fn uncovered_floor() {
+        let ps = [disc(1.0, 0.5, 1.0), disc(3.0, 0.5, 1.0)];
+        assert_eq!(min_surface_height(&ps, PeriodicBox::new(4.0)), 0.0);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// The exact minimum lies below H sampled on a fine grid, and within the grid's
+        /// resolution of the sampled minimum (plus the refined value at its abscissa).
+        #[test]
+        fn exact_minimum_matches_sampling(
+            width in 2.0f64..8.0,
+            raw in prop::collection::vec((0.0f64..1.0, 0.0f64..4.0, 0.2f64..1.0), 1..60),
+        ) {
+            let bx = PeriodicBox::new(width);
+            let ps: Vec<Particle> = raw.iter().map(|&(u, y, d)| disc(u * width, y + 0.5 * d, d)).collect();
+            let exact = min_surface_height(&ps, bx);
+            let n = 20_000;
+            let sampled = (0..n)
+                .map(|k| surface_height(&ps, bx, width * k as f64 / n as f64))
+                .fold(f64::INFINITY, f64::min);
+            prop_assert!(exact <= sampled + 1e-12, "exact {} sampled {}", exact, sampled);
+            // Near a cap's end H has unbounded slope: a grid step δ hides at most sqrt(2 r δ).
+            let slack = (2.0 * 0.5 * width / n as f64).sqrt() + 1e-9;
+            prop_assert!(sampled - exact <= slack, "exact {} sampled {}", exact, sampled);
+        }
+    }
 }
