@@ -31,6 +31,16 @@ pub struct Neighbour {
     pub r: f64,
     /// Which period the image lies in: the image is the stored centre shifted by `shift·L`.
     pub shift: i64,
+    /// Squared distance `dx² + dy²` (length²).
+    pub dist2: f64,
+}
+
+impl Neighbour {
+    /// Distance from the query point to this image of the centre.
+    #[inline]
+    pub fn dist(&self) -> f64 {
+        self.dist2.sqrt()
+    }
 }
 
 /// Discs binned by centre into a uniform grid, periodic in x, bounded in y by the centres.
@@ -157,13 +167,15 @@ impl CellList {
                 for e in &self.entries[self.start[cell]..self.start[cell + 1]] {
                     let dx = e.x + offset - x;
                     let dy = e.y - y;
-                    if dx * dx + dy * dy <= reach2 {
+                    let dist2 = dx * dx + dy * dy;
+                    if dist2 <= reach2 {
                         f(Neighbour {
                             index: e.index,
                             dx,
                             dy,
                             r: e.r,
                             shift,
+                            dist2,
                         });
                     }
                 }

@@ -77,7 +77,7 @@ pub(crate) fn contacts_with(
                 if j == i || !smaller {
                     return;
                 }
-                let gap = n.dx.hypot(n.dy) - ri - n.r;
+                let gap = n.dist() - ri - n.r;
                 if gap <= tolerance * 2.0 * n.r {
                     found.push(Contact {
                         i: i as u32,

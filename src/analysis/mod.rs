@@ -349,6 +349,14 @@ pub fn describe(
         || radial::pair_correlation(particles, bx, &cells, &g_refs, bins, density),
         || radial::radial_solid_fraction(particles, bx, &cells, &rho_refs, bins, r_max),
     );
+    tracing::debug!(
+        n_particles = particles.len(),
+        n_window = members.len(),
+        n_contacts = window_contacts.len(),
+        y0,
+        y1,
+        "descriptors computed"
+    );
     let r: Vec<f64> = (0..bins.count)
         .map(|k| (k as f64 + 0.5) * params.radial_bin)
         .collect();

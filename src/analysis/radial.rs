@@ -73,7 +73,7 @@ pub(crate) fn pair_correlation(
                     if n.index == i && n.shift == 0 {
                         return;
                     }
-                    let k = (n.dx.hypot(n.dy) / bins.width) as usize;
+                    let k = (n.dist() / bins.width) as usize;
                     if k < bins.count {
                         h[k] += 1;
                     }
@@ -123,7 +123,7 @@ pub(crate) fn radial_solid_fraction(
             |(mut lens, mut full), &i| {
                 let p = &particles[i as usize];
                 cells.for_each_within(bx.wrap(p.x), p.y, outer + r_max, |n| {
-                    let dist = n.dx.hypot(n.dy);
+                    let dist = n.dist();
                     let a = n.r;
                     if dist - a >= outer {
                         return;
