@@ -1,0 +1,6 @@
+# Time since the epoch.
+
+# Seconds, valid over all int32 values.
+int32 sec
+# Nanoseconds in [0, 1e9), added to sec.
+uint32 nanosec

@@ -1,0 +1,3 @@
+# A key with its associated value.
+string key
+string value

@@ -1,0 +1,4 @@
+# A position in free space.
+float64 x
+float64 y
+float64 z

@@ -1,0 +1,3 @@
+# A pose in free space: position and orientation.
+Point position
+Quaternion orientation
