@@ -11,3 +11,6 @@ pub mod validate;
 pub mod psd;
 pub mod cli;
 pub mod deposit;
+pub mod msgs;
+#[cfg(feature = "mcap")]
+pub mod record;

@@ -5,6 +5,6 @@ string request_id
 # Batch number within the run, 0-based, without gaps.
 uint64 sequence
 # Id of the first disc of this batch (the ids are consecutive).
-uint64 first_id
+uint32 first_id
 # The discs, in deposition order.
 Particle[] particles
