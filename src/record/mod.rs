@@ -1,1 +1,535 @@
-//! placeholder
+//! MCAP recording of a node session: ROS 2 profile, `ros2msg` schemas (the `.msg` text with its
+//! dependencies), `cdr` messages, zstd chunks.
+//!
+//! A [`Recorder`] writes `DIR/STEM_NNNN.mcap.part` and renames it to `DIR/STEM_NNNN.mcap` when
+//! the file is finished (on [`Recorder::finish`] or when it rotates by size or duration), so a
+//! file without `.part` is always complete. Chunks are closed and written out at least every
+//! flush interval (default 1 s) as long as the owner calls [`Recorder::flush_if_due`] that
+//! often (every write does too): a process killed with SIGKILL leaves a `.part` file that is
+//! readable up to the last flush, and [`recover`] turns it into a valid file.
+//! [`info`] summarises a file, complete or damaged.
+
+pub mod scene;
+
+use std::collections::BTreeMap;
+use std::fs::{self, File};
+use std::io::{self, BufWriter, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use mcap::read::Options;
+use mcap::{McapError, MessageStream, WriteOptions, Writer};
+
+use crate::msgs::RosMessage;
+use crate::validate::ParamError;
+
+/// Why recording, reading or recovering failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// A file or directory could not be created, written, read or renamed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The I/O error.
+        source: io::Error,
+    },
+    /// The MCAP library refused a record.
+    #[error("MCAP: {0}")]
+    Mcap(#[from] McapError),
+    /// The file does not start like an MCAP file.
+    #[error("{path} is not an MCAP file: {reason}")]
+    NotMcap {
+        /// The file read.
+        path: PathBuf,
+        /// What the reader found.
+        reason: String,
+    },
+    /// A bad recorder setting.
+    #[error(transparent)]
+    Config(#[from] ParamError),
+}
+
+fn io_err(path: &Path) -> impl FnOnce(io::Error) -> RecordError + '_ {
+    move |source| RecordError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Where and how a [`Recorder`] writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecorderConfig {
+    /// Directory of the files (created if missing).
+    pub dir: PathBuf,
+    /// File name stem: files are `STEM_0000.mcap`, `STEM_0001.mcap`, … Letters, digits, `-`,
+    /// `_` and `.` only.
+    pub stem: String,
+    /// Longest time an unflushed chunk stays in memory, > 0 (default 1 s).
+    pub flush_interval: Duration,
+    /// Start a new file once this many bytes are on disk (≥ 4096); `None`: no size limit.
+    /// Checked after each chunk, so a file may exceed it by about a chunk (at most 1 MiB and
+    /// at most a quarter of the limit, before compression).
+    pub max_file_bytes: Option<u64>,
+    /// Start a new file after this long (> 0); `None`: no time limit.
+    pub max_file_duration: Option<Duration>,
+}
+
+impl RecorderConfig {
+    /// Files `dir/stem_NNNN.mcap`, flushed every second, no rotation.
+    pub fn new(dir: impl Into<PathBuf>, stem: impl Into<String>) -> Self {
+        Self {
+            dir: dir.into(),
+            stem: stem.into(),
+            flush_interval: Duration::from_secs(1),
+            max_file_bytes: None,
+            max_file_duration: None,
+        }
+    }
+
+    fn validate(&self) -> Result<(), ParamError> {
+        let stem_ok = !self.stem.is_empty()
+            && !self.stem.starts_with('.')
+            && self
+                .stem
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+        if !stem_ok {
+            return Err(ParamError::new(
+                "stem",
+                &self.stem,
+                "a non-empty name of letters, digits, '-', '_', '.' not starting with '.'",
+            ));
+        }
+        if self.flush_interval.is_zero() {
+            return Err(ParamError::new("flush_interval", "0 s", "> 0 s"));
+        }
+        if let Some(b) = self.max_file_bytes.filter(|&b| b < 4096) {
+            return Err(ParamError::new("max_file_bytes", b, ">= 4096"));
+        }
+        if let Some(d) = self.max_file_duration.filter(|d| d.is_zero()) {
+            return Err(ParamError::new(
+                "max_file_duration",
+                format!("{d:?}"),
+                "> 0 s",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A topic registered with [`Recorder::add_topic`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TopicId(usize);
+
+#[derive(Debug)]
+struct Topic {
+    name: String,
+    schema_name: String,
+    schema_text: String,
+}
+
+/// The file under a [`Writer`]: counts the bytes handed to the OS.
+struct CountingFile {
+    inner: BufWriter<File>,
+    pos: u64,
+    len: Arc<AtomicU64>,
+}
+
+impl Write for CountingFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.pos += n as u64;
+        self.len.fetch_max(self.pos, Ordering::Relaxed);
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+impl Seek for CountingFile {
+    fn seek(&mut self, to: SeekFrom) -> io::Result<u64> {
+        self.pos = self.inner.seek(to)?;
+        Ok(self.pos)
+    }
+}
+
+struct OpenFile {
+    writer: Writer<CountingFile>,
+    len: Arc<AtomicU64>,
+    part: PathBuf,
+    path: PathBuf,
+    channels: Vec<u16>,
+    sequences: Vec<u32>,
+    opened: Instant,
+    last_flush: Instant,
+}
+
+/// Writes the messages of a session to rotating MCAP files (see the [module](self) docs).
+pub struct Recorder {
+    config: RecorderConfig,
+    topics: Vec<Topic>,
+    file: OpenFile,
+    next_index: u32,
+    done: Vec<PathBuf>,
+    buf: Vec<u8>,
+}
+
+impl Recorder {
+    /// Checks the configuration, creates the directory and opens the first file.
+    pub fn create(config: RecorderConfig) -> Result<Self, RecordError> {
+        config.validate()?;
+        fs::create_dir_all(&config.dir).map_err(io_err(&config.dir))?;
+        let file = open(&config, &[], 0)?;
+        Ok(Self {
+            config,
+            topics: Vec::new(),
+            file,
+            next_index: 1,
+            done: Vec::new(),
+            buf: Vec::new(),
+        })
+    }
+
+    /// Declares a topic carrying messages of type `M` (schema `M::ROS_TYPE_NAME`).
+    pub fn add_topic_for<M: RosMessage>(&mut self, topic: &str) -> Result<TopicId, RecordError> {
+        self.add_topic(topic, M::ROS_TYPE_NAME, M::MSG_DEFINITION)
+    }
+
+    /// Declares a topic with a `ros2msg` schema given by name (`pkg/msg/Type`) and text; every
+    /// file of the session declares it.
+    pub fn add_topic(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema_text: &str,
+    ) -> Result<TopicId, RecordError> {
+        self.topics.push(Topic {
+            name: topic.to_string(),
+            schema_name: schema_name.to_string(),
+            schema_text: schema_text.to_string(),
+        });
+        let id = self.topics.len() - 1;
+        let ch = declare(&mut self.file.writer, &self.topics[id])?;
+        self.file.channels.push(ch);
+        self.file.sequences.push(0);
+        Ok(TopicId(id))
+    }
+
+    /// Records `msg` on `topic`, logged at `log_time_ns` (ns since the Unix epoch).
+    pub fn write<M: RosMessage>(
+        &mut self,
+        topic: TopicId,
+        log_time_ns: u64,
+        msg: &M,
+    ) -> Result<(), RecordError> {
+        let mut buf = std::mem::take(&mut self.buf);
+        msg.encode_into(&mut buf);
+        let r = self.write_cdr(topic, log_time_ns, log_time_ns, &buf);
+        self.buf = buf;
+        r
+    }
+
+    /// Records an already encoded CDR payload (header included) on `topic`.
+    pub fn write_cdr(
+        &mut self,
+        topic: TopicId,
+        log_time_ns: u64,
+        publish_time_ns: u64,
+        cdr: &[u8],
+    ) -> Result<(), RecordError> {
+        self.rotate_if_due()?;
+        let f = &mut self.file;
+        let header = mcap::records::MessageHeader {
+            channel_id: f.channels[topic.0],
+            sequence: f.sequences[topic.0],
+            log_time: log_time_ns,
+            publish_time: publish_time_ns,
+        };
+        f.sequences[topic.0] = f.sequences[topic.0].wrapping_add(1);
+        f.writer.write_to_known_channel(&header, cdr)?;
+        self.flush_if_due()
+    }
+
+    /// Writes out the open chunk if the flush interval has passed since the last flush. Call
+    /// it at least every flush interval while no messages arrive.
+    pub fn flush_if_due(&mut self) -> Result<(), RecordError> {
+        let f = &mut self.file;
+        if f.last_flush.elapsed() >= self.config.flush_interval {
+            f.writer.flush()?;
+            f.last_flush = Instant::now();
+        }
+        Ok(())
+    }
+
+    /// Writes out the open chunk now.
+    pub fn flush(&mut self) -> Result<(), RecordError> {
+        let f = &mut self.file;
+        f.writer.flush()?;
+        f.last_flush = Instant::now();
+        Ok(())
+    }
+
+    /// The file being written (its final name, without `.part`).
+    pub fn current_path(&self) -> &Path {
+        &self.file.path
+    }
+
+    /// Finishes the open file and returns every file of the session, oldest first.
+    pub fn finish(self) -> Result<Vec<PathBuf>, RecordError> {
+        let mut done = self.done;
+        done.push(close(self.file)?);
+        Ok(done)
+    }
+
+    fn rotate_if_due(&mut self) -> Result<(), RecordError> {
+        let f = &self.file;
+        let by_size = self
+            .config
+            .max_file_bytes
+            .is_some_and(|max| f.len.load(Ordering::Relaxed) >= max);
+        let by_time = self
+            .config
+            .max_file_duration
+            .is_some_and(|max| f.opened.elapsed() >= max);
+        if by_size || by_time {
+            let next = open(&self.config, &self.topics, self.next_index)?;
+            self.next_index += 1;
+            let old = std::mem::replace(&mut self.file, next);
+            self.done.push(close(old)?);
+        }
+        Ok(())
+    }
+}
+
+/// Creates `STEM_index.mcap.part` and declares every topic in it.
+fn open(config: &RecorderConfig, topics: &[Topic], index: u32) -> Result<OpenFile, RecordError> {
+    let name = format!("{}_{index:04}.mcap", config.stem);
+    let path = config.dir.join(&name);
+    let part = config.dir.join(format!("{name}.part"));
+    if path.exists() {
+        return Err(RecordError::Io {
+            path,
+            source: io::ErrorKind::AlreadyExists.into(),
+        });
+    }
+    let file = File::options()
+        .write(true)
+        .create_new(true)
+        .open(&part)
+        .map_err(io_err(&part))?;
+    let len = Arc::new(AtomicU64::new(0));
+    let sink = CountingFile {
+        inner: BufWriter::new(file),
+        pos: 0,
+        len: Arc::clone(&len),
+    };
+    let chunk = config
+        .max_file_bytes
+        .map_or(WriteOptions::DEFAULT_CHUNK_SIZE, |m| {
+            (m / 4).min(WriteOptions::DEFAULT_CHUNK_SIZE)
+        });
+    let mut writer = WriteOptions::new()
+        .profile("ros2")
+        .library(concat!("polypack ", env!("CARGO_PKG_VERSION")))
+        .compression(Some(mcap::Compression::Zstd))
+        .chunk_size(Some(chunk))
+        .create(sink)?;
+    let mut channels = Vec::with_capacity(topics.len());
+    for t in topics {
+        channels.push(declare(&mut writer, t)?);
+    }
+    tracing::debug!(file = %part.display(), "recording");
+    let now = Instant::now();
+    Ok(OpenFile {
+        writer,
+        len,
+        part,
+        path,
+        sequences: vec![0; channels.len()],
+        channels,
+        opened: now,
+        last_flush: now,
+    })
+}
+
+fn declare(writer: &mut Writer<CountingFile>, t: &Topic) -> Result<u16, RecordError> {
+    let schema = writer.add_schema(&t.schema_name, "ros2msg", t.schema_text.as_bytes())?;
+    Ok(writer.add_channel(schema, &t.name, "cdr", &BTreeMap::new())?)
+}
+
+/// Finishes a file, syncs it and renames it to its final name.
+fn close(mut f: OpenFile) -> Result<PathBuf, RecordError> {
+    f.writer.finish()?;
+    let file = f
+        .writer
+        .into_inner()
+        .inner
+        .into_inner()
+        .map_err(|e| RecordError::Io {
+            path: f.part.clone(),
+            source: e.into_error(),
+        })?;
+    file.sync_all().map_err(io_err(&f.part))?;
+    fs::rename(&f.part, &f.path).map_err(io_err(&f.path))?;
+    tracing::info!(file = %f.path.display(), "recording finished");
+    Ok(f.path)
+}
+
+/// One topic of a recording.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct TopicInfo {
+    /// Topic name, e.g. `/polypack/particles`.
+    pub topic: String,
+    /// Schema name, e.g. `polypack_msgs/msg/ParticleBatch` (empty if none).
+    pub schema_name: String,
+    /// Message encoding, `cdr` for this crate's files.
+    pub message_encoding: String,
+    /// Messages read on this topic.
+    pub count: u64,
+}
+
+/// What [`info`] read from a file.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct BagInfo {
+    /// Topics that hold at least one message, by name.
+    pub topics: Vec<TopicInfo>,
+    /// Messages read in all.
+    pub messages: u64,
+    /// Log time of the earliest message, ns since the Unix epoch.
+    pub start_ns: Option<u64>,
+    /// Log time of the latest message, ns since the Unix epoch.
+    pub end_ns: Option<u64>,
+    /// Why reading stopped before the end of a complete file (`None`: the file is complete).
+    pub damage: Option<String>,
+}
+
+impl BagInfo {
+    /// Time between the earliest and the latest message.
+    pub fn duration(&self) -> Duration {
+        match (self.start_ns, self.end_ns) {
+            (Some(a), Some(b)) => Duration::from_nanos(b.saturating_sub(a)),
+            _ => Duration::ZERO,
+        }
+    }
+}
+
+fn read_all(path: &Path) -> Result<Vec<u8>, RecordError> {
+    fs::read(path).map_err(io_err(path))
+}
+
+fn stream<'a>(path: &Path, bytes: &'a [u8]) -> Result<MessageStream<'a>, RecordError> {
+    MessageStream::new_with_options(bytes, Options::ValidateChunkCrcs.into()).map_err(|e| {
+        RecordError::NotMcap {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        }
+    })
+}
+
+/// Reads every message of `path` up to its end or its first damage and summarises them.
+pub fn info(path: &Path) -> Result<BagInfo, RecordError> {
+    let bytes = read_all(path)?;
+    let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
+    let mut out = BagInfo {
+        topics: Vec::new(),
+        messages: 0,
+        start_ns: None,
+        end_ns: None,
+        damage: None,
+    };
+    for m in stream(path, &bytes)? {
+        let m = match m {
+            Ok(m) => m,
+            Err(e) => {
+                out.damage = Some(e.to_string());
+                break;
+            }
+        };
+        out.messages += 1;
+        out.start_ns = Some(out.start_ns.map_or(m.log_time, |t| t.min(m.log_time)));
+        out.end_ns = Some(out.end_ns.map_or(m.log_time, |t| t.max(m.log_time)));
+        topics
+            .entry(m.channel.topic.clone())
+            .or_insert_with(|| TopicInfo {
+                topic: m.channel.topic.clone(),
+                schema_name: m
+                    .channel
+                    .schema
+                    .as_ref()
+                    .map_or_else(String::new, |s| s.name.clone()),
+                message_encoding: m.channel.message_encoding.clone(),
+                count: 0,
+            })
+            .count += 1;
+    }
+    out.topics = topics.into_values().collect();
+    Ok(out)
+}
+
+/// What [`recover`] kept.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Recovered {
+    /// Messages copied to the output.
+    pub messages: u64,
+    /// Why reading the input stopped (`None`: it was complete).
+    pub damage: Option<String>,
+}
+
+/// Rewrites `input` (e.g. the `.part` file of a killed recording, or a truncated copy) into
+/// a valid MCAP file `output`: every message up to the first damage (a truncated or corrupt
+/// record or chunk), in order, with its channel and schema. `output` is written to a
+/// temporary name beside it and renamed when complete.
+pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecordError> {
+    let bytes = read_all(input)?;
+    let messages = stream(input, &bytes)?;
+    let dir = match output.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let tmp = tempfile::NamedTempFile::new_in(dir).map_err(io_err(dir))?;
+    let file = tmp.reopen().map_err(io_err(tmp.path()))?;
+    let mut writer = WriteOptions::new()
+        .profile("ros2")
+        .library(concat!("polypack ", env!("CARGO_PKG_VERSION")))
+        .compression(Some(mcap::Compression::Zstd))
+        .create(BufWriter::new(file))?;
+    let mut out = Recovered {
+        messages: 0,
+        damage: None,
+    };
+    for m in messages {
+        match m {
+            Ok(m) => {
+                writer.write(&m)?;
+                out.messages += 1;
+            }
+            Err(e) => {
+                out.damage = Some(e.to_string());
+                break;
+            }
+        }
+    }
+    writer.finish()?;
+    writer
+        .into_inner()
+        .into_inner()
+        .map_err(|e| RecordError::Io {
+            path: tmp.path().to_path_buf(),
+            source: e.into_error(),
+        })?
+        .sync_all()
+        .map_err(io_err(tmp.path()))?;
+    tmp.persist(output).map_err(|e| RecordError::Io {
+        path: output.to_path_buf(),
+        source: e.error,
+    })?;
+    if let Some(d) = &out.damage {
+        tracing::warn!(input = %input.display(), kept = out.messages, damage = %d, "recovered");
+    }
+    Ok(out)
+}
