@@ -11,6 +11,7 @@
 
 pub mod scene;
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Seek, SeekFrom, Write};
@@ -19,8 +20,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use mcap::read::Options;
-use mcap::{McapError, MessageStream, WriteOptions, Writer};
+use mcap::read::{ChannelAccumulator, ChunkReader, LinearReader};
+use mcap::records::Record;
+use mcap::{McapError, Message, WriteOptions, Writer};
 
 use crate::msgs::RosMessage;
 use crate::validate::ParamError;
@@ -422,13 +424,84 @@ fn read_all(path: &Path) -> Result<Vec<u8>, RecordError> {
     fs::read(path).map_err(io_err(path))
 }
 
-fn stream<'a>(path: &Path, bytes: &'a [u8]) -> Result<MessageStream<'a>, RecordError> {
-    MessageStream::new_with_options(bytes, Options::ValidateChunkCrcs.into()).map_err(|e| {
-        RecordError::NotMcap {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
+/// Calls `each` for every message of `bytes` (the contents of `path`) in file order, up to
+/// the end of the data section or the first damage, and returns what the damage was. A chunk
+/// counts only when all of it decompresses and its CRC matches, so no message of a damaged
+/// chunk is passed on.
+fn scan(
+    path: &Path,
+    bytes: &[u8],
+    mut each: impl FnMut(Message<'_>) -> Result<(), RecordError>,
+) -> Result<Option<String>, RecordError> {
+    let not_mcap = |reason: String| RecordError::NotMcap {
+        path: path.to_path_buf(),
+        reason,
+    };
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(not_mcap("no MCAP magic at the start".to_string()));
+    }
+    let mut channels = ChannelAccumulator::default();
+    for record in LinearReader::new(bytes).map_err(|e| not_mcap(e.to_string()))? {
+        let record = match record {
+            Ok(r) => r,
+            Err(e) => return Ok(Some(e.to_string())),
+        };
+        match record {
+            Record::Chunk { header, data } => {
+                let inner: Result<Vec<Record<'_>>, McapError> =
+                    ChunkReader::new(header, &data).and_then(Iterator::collect);
+                let inner = match inner {
+                    Ok(v) => v,
+                    Err(e) => return Ok(Some(e.to_string())),
+                };
+                for r in inner {
+                    if let Some(damage) = take(&mut channels, r, &mut each)? {
+                        return Ok(Some(damage));
+                    }
+                }
+            }
+            // The summary section only repeats what the data section declared.
+            Record::DataEnd(_) => return Ok(None),
+            r => {
+                if let Some(damage) = take(&mut channels, r, &mut each)? {
+                    return Ok(Some(damage));
+                }
+            }
         }
-    })
+    }
+    Ok(Some("the file ends before its data end record".to_string()))
+}
+
+/// Handles one data record for [`scan`]; returns the damage if the record is inconsistent.
+fn take(
+    channels: &mut ChannelAccumulator<'static>,
+    record: Record<'_>,
+    each: &mut impl FnMut(Message<'_>) -> Result<(), RecordError>,
+) -> Result<Option<String>, RecordError> {
+    let bad = match record {
+        Record::Schema { header, data } => channels
+            .add_schema(header, Cow::Owned(data.into_owned()))
+            .err(),
+        Record::Channel(c) => channels.add_channel(c).err(),
+        Record::Message { header, data } => match channels.get(header.channel_id) {
+            Some(channel) => {
+                each(Message {
+                    channel,
+                    sequence: header.sequence,
+                    log_time: header.log_time,
+                    publish_time: header.publish_time,
+                    data,
+                })?;
+                None
+            }
+            None => Some(McapError::UnknownChannel(
+                header.sequence,
+                header.channel_id,
+            )),
+        },
+        _ => None,
+    };
+    Ok(bad.map(|e| e.to_string()))
 }
 
 /// Reads every message of `path` up to its end or its first damage and summarises them.
@@ -442,14 +515,7 @@ pub fn info(path: &Path) -> Result<BagInfo, RecordError> {
         end_ns: None,
         damage: None,
     };
-    for m in stream(path, &bytes)? {
-        let m = match m {
-            Ok(m) => m,
-            Err(e) => {
-                out.damage = Some(e.to_string());
-                break;
-            }
-        };
+    out.damage = scan(path, &bytes, |m| {
         out.messages += 1;
         out.start_ns = Some(out.start_ns.map_or(m.log_time, |t| t.min(m.log_time)));
         out.end_ns = Some(out.end_ns.map_or(m.log_time, |t| t.max(m.log_time)));
@@ -466,7 +532,8 @@ pub fn info(path: &Path) -> Result<BagInfo, RecordError> {
                 count: 0,
             })
             .count += 1;
-    }
+        Ok(())
+    })?;
     out.topics = topics.into_values().collect();
     Ok(out)
 }
@@ -486,7 +553,12 @@ pub struct Recovered {
 /// temporary name beside it and renamed when complete.
 pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecordError> {
     let bytes = read_all(input)?;
-    let messages = stream(input, &bytes)?;
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(RecordError::NotMcap {
+            path: input.to_path_buf(),
+            reason: "no MCAP magic at the start".to_string(),
+        });
+    }
     let dir = match output.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -498,22 +570,13 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecordError> {
         .library(concat!("polypack ", env!("CARGO_PKG_VERSION")))
         .compression(Some(mcap::Compression::Zstd))
         .create(BufWriter::new(file))?;
-    let mut out = Recovered {
-        messages: 0,
-        damage: None,
-    };
-    for m in messages {
-        match m {
-            Ok(m) => {
-                writer.write(&m)?;
-                out.messages += 1;
-            }
-            Err(e) => {
-                out.damage = Some(e.to_string());
-                break;
-            }
-        }
-    }
+    let mut messages = 0;
+    let damage = scan(input, &bytes, |m| {
+        writer.write(&m)?;
+        messages += 1;
+        Ok(())
+    })?;
+    let out = Recovered { messages, damage };
     writer.finish()?;
     writer
         .into_inner()
