@@ -162,8 +162,7 @@ fn load(root: &Path) -> Result<BTreeMap<Key, MsgDef>, String> {
                 .and_then(|s| s.to_str())
                 .ok_or_else(|| format!("{}: file name is not UTF-8", path.display()))?
                 .to_string();
-            let text =
-                fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+            let text = fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
             let key = Key {
                 pkg: pkg_name.clone(),
                 name,
@@ -246,7 +245,9 @@ fn parse_item(
     if let Some((name, value)) = rest.split_once('=') {
         let name = name.trim().to_string();
         if !matches!(array, Array::Scalar) || matches!(base, Base::Msg(_)) {
-            return Err(format!("constant {name} must have a primitive or string type"));
+            return Err(format!(
+                "constant {name} must have a primitive or string type"
+            ));
         }
         if !is_constant_name(&name) {
             return Err(format!("constant name `{name}` must match [A-Z][A-Z0-9_]*"));
@@ -351,9 +352,9 @@ fn parse_base(key: &Key, t: &str) -> Result<Base, String> {
 }
 
 const RUST_KEYWORDS: &[&str] = &[
-    "as", "async", "await", "break", "const", "continue", "dyn", "else", "enum", "extern",
-    "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut",
-    "pub", "ref", "return", "static", "struct", "trait", "true", "type", "unsafe", "use", "where",
+    "as", "async", "await", "break", "const", "continue", "dyn", "else", "enum", "extern", "false",
+    "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub",
+    "ref", "return", "static", "struct", "trait", "true", "type", "unsafe", "use", "where",
     "while", "abstract", "become", "box", "do", "final", "macro", "override", "priv", "try",
     "typeof", "unsized", "virtual", "yield",
 ];

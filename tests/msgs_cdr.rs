@@ -63,8 +63,14 @@ fn particle_batch_bytes_are_pinned() {
 #[test]
 fn type_names_and_constants() {
     assert_eq!(Particle::ROS_TYPE_NAME, "polypack_msgs/msg/Particle");
-    assert_eq!(Particle::DDS_TYPE_NAME, "polypack_msgs::msg::dds_::Particle_");
-    assert_eq!(SceneUpdate::DDS_TYPE_NAME, "foxglove_msgs::msg::dds_::SceneUpdate_");
+    assert_eq!(
+        Particle::DDS_TYPE_NAME,
+        "polypack_msgs::msg::dds_::Particle_"
+    );
+    assert_eq!(
+        SceneUpdate::DDS_TYPE_NAME,
+        "foxglove_msgs::msg::dds_::SceneUpdate_"
+    );
     assert_eq!(RunStatus::DONE, 3);
     assert_eq!(RunStatus::FAILED, 6);
     assert_eq!(Particle::SUPPORT_NONE, -2);
@@ -76,7 +82,10 @@ fn schema_text_appends_each_dependency_once() {
     let sep = format!("\n{}\nMSG: ", "=".repeat(80));
     let read = |p: &str| {
         let path = format!("{}/msgs/{p}", env!("CARGO_MANIFEST_DIR"));
-        std::fs::read_to_string(path).unwrap().trim_end().to_string()
+        std::fs::read_to_string(path)
+            .unwrap()
+            .trim_end()
+            .to_string()
     };
     assert_eq!(
         ParticleBatch::MSG_DEFINITION,
@@ -137,7 +146,10 @@ fn hostile_payloads_are_errors() {
     huge.extend([0xFF; 4]); // count
     assert!(matches!(
         ParticleBatch::decode(&huge),
-        Err(CdrError::SequenceTooLong { count: u32::MAX, .. })
+        Err(CdrError::SequenceTooLong {
+            count: u32::MAX,
+            ..
+        })
     ));
     // A bool byte of 2.
     let line = LinePrimitive::default().encode();
@@ -146,7 +158,10 @@ fn hostile_payloads_are_errors() {
     bad[4 + 72] = 2;
     assert!(matches!(
         LinePrimitive::decode(&bad),
-        Err(CdrError::Bool { offset: 72, value: 2 })
+        Err(CdrError::Bool {
+            offset: 72,
+            value: 2
+        })
     ));
     // A string without its NUL, and one that is not UTF-8.
     let status = RunStatus {
@@ -192,27 +207,39 @@ fn geometry_particle_round_trips_through_the_message() {
 }
 
 fn particle() -> impl Strategy<Value = Particle> {
-    (any::<u32>(), -1e9..1e9f64, -1e9..1e9f64, 0.0..1e3f64, any::<i64>(), any::<i64>()).prop_map(
-        |(id, x, y, diameter, support_a, support_b)| Particle {
+    (
+        any::<u32>(),
+        -1e9..1e9f64,
+        -1e9..1e9f64,
+        0.0..1e3f64,
+        any::<i64>(),
+        any::<i64>(),
+    )
+        .prop_map(|(id, x, y, diameter, support_a, support_b)| Particle {
             id,
             x,
             y,
             diameter,
             support_a,
             support_b,
-        },
-    )
+        })
 }
 
 fn batch() -> impl Strategy<Value = ParticleBatch> {
-    (".{0,12}", any::<u64>(), any::<u32>(), prop::collection::vec(particle(), 0..20)).prop_map(
-        |(request_id, sequence, first_id, particles)| ParticleBatch {
-            request_id,
-            sequence,
-            first_id,
-            particles,
-        },
+    (
+        ".{0,12}",
+        any::<u64>(),
+        any::<u32>(),
+        prop::collection::vec(particle(), 0..20),
     )
+        .prop_map(
+            |(request_id, sequence, first_id, particles)| ParticleBatch {
+                request_id,
+                sequence,
+                first_id,
+                particles,
+            },
+        )
 }
 
 fn descriptors() -> impl Strategy<Value = Descriptors> {
@@ -225,26 +252,28 @@ fn descriptors() -> impl Strategy<Value = Descriptors> {
         prop::collection::vec(0.0..1.0f64, 0..6),
         prop::collection::vec(0.0..180.0f64, 0..6),
     )
-        .prop_map(|(request_id, s, n_contacts, n_particles, k, pk, th)| Descriptors {
-            request_id,
-            window_y0: s[0],
-            window_y1: s[1],
-            solid_fraction: s[2],
-            coordination: s[3],
-            anisotropy: s[4],
-            anisotropy_half: s[5],
-            psi4: s[6],
-            psi6: s[7],
-            contact_distance_ratio: s[8],
-            n_contacts,
-            c_u_analytic: s[9],
-            c_u_sample: s[10],
-            n_particles,
-            p_k_k: k,
-            p_k: pk.clone(),
-            p_theta_deg: th,
-            p_theta: pk,
-        })
+        .prop_map(
+            |(request_id, s, n_contacts, n_particles, k, pk, th)| Descriptors {
+                request_id,
+                window_y0: s[0],
+                window_y1: s[1],
+                solid_fraction: s[2],
+                coordination: s[3],
+                anisotropy: s[4],
+                anisotropy_half: s[5],
+                psi4: s[6],
+                psi6: s[7],
+                contact_distance_ratio: s[8],
+                n_contacts,
+                c_u_analytic: s[9],
+                c_u_sample: s[10],
+                n_particles,
+                p_k_k: k,
+                p_k: pk.clone(),
+                p_theta_deg: th,
+                p_theta: pk,
+            },
+        )
 }
 
 fn line() -> impl Strategy<Value = LinePrimitive> {
@@ -257,7 +286,10 @@ fn line() -> impl Strategy<Value = LinePrimitive> {
         .prop_map(|(t, scale_invariant, pts, indices)| LinePrimitive {
             r#type: t,
             scale_invariant,
-            points: pts.into_iter().map(|(x, y)| Point { x, y, z: 0.0 }).collect(),
+            points: pts
+                .into_iter()
+                .map(|(x, y)| Point { x, y, z: 0.0 })
+                .collect(),
             indices,
             ..Default::default()
         })
@@ -267,7 +299,10 @@ fn round_trip<M: RosMessage + PartialEq + std::fmt::Debug>(m: &M) {
     let bytes = m.encode();
     assert_eq!(M::decode(&bytes).as_ref(), Ok(m));
     for cut in 0..bytes.len() {
-        assert!(M::decode(&bytes[..cut]).is_err(), "prefix of {cut} bytes decoded");
+        assert!(
+            M::decode(&bytes[..cut]).is_err(),
+            "prefix of {cut} bytes decoded"
+        );
     }
 }
 

@@ -198,7 +198,10 @@ fn truncated_files_recover_to_a_prefix() {
                 last = got.len();
                 assert_eq!(info(&out).unwrap().damage, None);
                 // Past the data end record only the summary is lost, which recovery rebuilds.
-                assert!(r.damage.is_some() || got.len() == payloads.len(), "cut at {cut}");
+                assert!(
+                    r.damage.is_some() || got.len() == payloads.len(),
+                    "cut at {cut}"
+                );
                 assert!(r.damage.is_none() || cut < bytes.len(), "cut at {cut}");
             }
             Err(RecordError::NotMcap { .. }) => assert!(cut < 8, "cut at {cut}"),

@@ -103,7 +103,9 @@ pub trait RosMessage: Sized {
                     n => Err(CdrError::TrailingBytes(n)),
                 }
             }
-            _ => Err(CdrError::Encapsulation(bytes[..bytes.len().min(4)].to_vec())),
+            _ => Err(CdrError::Encapsulation(
+                bytes[..bytes.len().min(4)].to_vec(),
+            )),
         }
     }
 }

@@ -28,13 +28,15 @@ fn support_from_wire(name: &str, v: i64) -> Result<Option<Support>, ParamError> 
     match v {
         polypack_msgs::Particle::SUPPORT_NONE => Ok(None),
         polypack_msgs::Particle::SUPPORT_FLOOR => Ok(Some(Support::Floor)),
-        _ => u32::try_from(v).map(|id| Some(Support::Disc(id))).map_err(|_| {
-            ParamError::new(
-                name,
-                v,
-                "a disc id in [0, 4294967295], -1 (floor) or -2 (none)",
-            )
-        }),
+        _ => u32::try_from(v)
+            .map(|id| Some(Support::Disc(id)))
+            .map_err(|_| {
+                ParamError::new(
+                    name,
+                    v,
+                    "a disc id in [0, 4294967295], -1 (floor) or -2 (none)",
+                )
+            }),
     }
 }
 
