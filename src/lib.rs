@@ -9,6 +9,9 @@ pub mod analysis;
 pub mod cli;
 pub mod deposit;
 pub mod geometry;
+pub mod msgs;
 pub mod psd;
+#[cfg(feature = "mcap")]
+pub mod record;
 pub mod rng;
 pub mod validate;
