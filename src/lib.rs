@@ -9,3 +9,5 @@ pub mod geometry;
 pub mod rng;
 pub mod validate;
 pub mod psd;
+pub mod cli;
+pub mod deposit;

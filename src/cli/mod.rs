@@ -1,0 +1,36 @@
+//! The `polypack` command line: one subcommand per file of this folder.
+
+use clap::{Parser, Subcommand};
+
+/// Dense packings of polydisperse discs by geometric deposition, streamed as they are built.
+#[derive(Debug, Parser)]
+#[command(name = "polypack", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {}
+
+/// Run the parsed command line; returns the process exit code.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {}
+}
+
+/// Exit status for an error: 2 for invalid input (a [`ParamError`](crate::validate::ParamError)
+/// or an inaccessible distribution anywhere in the chain), 1 otherwise.
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    let bad_input = e.chain().any(|c| {
+        c.downcast_ref::<crate::validate::ParamError>().is_some()
+            || c.downcast_ref::<crate::psd::PsdError>().is_some()
+            || c.downcast_ref::<clap::Error>().is_some()
+    });
+    if bad_input {
+        2
+    } else {
+        1
+    }
+}
