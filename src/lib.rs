@@ -5,9 +5,9 @@
 //! The science core ([`geometry`], [`psd`], [`deposit`], [`analysis`]) has no middleware
 //! dependency.
 
-pub mod geometry;
-pub mod rng;
-pub mod validate;
-pub mod psd;
 pub mod cli;
 pub mod deposit;
+pub mod geometry;
+pub mod psd;
+pub mod rng;
+pub mod validate;

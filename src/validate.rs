@@ -26,7 +26,11 @@ impl fmt::Display for ParamError {
 
 impl ParamError {
     /// A new error for `name` with `value`, allowed `allowed`.
-    pub fn new(name: impl Into<String>, value: impl fmt::Display, allowed: impl Into<String>) -> Self {
+    pub fn new(
+        name: impl Into<String>,
+        value: impl fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
         Self {
             name: name.into(),
             value: value.to_string(),
@@ -52,7 +56,15 @@ pub fn check_range(
     } else {
         let l = if lo_open { "(" } else { "[" };
         let h = if hi_open { ")" } else { "]" };
-        let hs = if hi.is_infinite() { "inf".to_string() } else { hi.to_string() };
-        Err(ParamError::new(name, value, format!("a finite number in {l}{lo}, {hs}{h}")))
+        let hs = if hi.is_infinite() {
+            "inf".to_string()
+        } else {
+            hi.to_string()
+        };
+        Err(ParamError::new(
+            name,
+            value,
+            format!("a finite number in {l}{lo}, {hs}{h}"),
+        ))
     }
 }
