@@ -8,6 +8,7 @@
 pub mod cli;
 pub mod deposit;
 pub mod geometry;
+pub mod output;
 pub mod psd;
 pub mod rng;
 pub mod validate;
