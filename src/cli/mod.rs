@@ -1,5 +1,9 @@
 //! The `polypack` command line: one subcommand per file of this folder.
 
+pub mod domain;
+pub mod psd;
+pub mod psd_args;
+
 use clap::{Parser, Subcommand};
 
 /// Dense packings of polydisperse discs by geometric deposition, streamed as they are built.
@@ -13,11 +17,19 @@ pub struct Cli {
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Print a size distribution: class table, N_p, d_min/d_max, analytic C_u.
+    Psd(psd::Args),
+    /// Map the accessible domain of shape parameters (a, b) (paper Fig. 6) to CSV, SVG, PNG.
+    Domain(domain::Args),
+}
 
 /// Run the parsed command line; returns the process exit code.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {}
+    match cli.command {
+        Command::Psd(args) => psd::run(args),
+        Command::Domain(args) => domain::run(args),
+    }
 }
 
 /// Exit status for an error: 2 for invalid input (a [`ParamError`](crate::validate::ParamError)
