@@ -26,16 +26,16 @@ impl From<SpacingArg> for Spacing {
 #[derive(Debug, Clone, clap::Args)]
 pub struct PsdArgs {
     /// Size span s = (d_max − d_min)/(d_max + d_min), in [0, 1); 0 is monodisperse.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub span: f64,
     /// Beta shape parameter a > 0 of the cumulative volume distribution [default: 1].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub a: Option<f64>,
     /// Beta shape parameter b > 0 of the cumulative volume distribution [default: 1].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub b: Option<f64>,
     /// Largest diameter d_max, the length unit (only ratios matter).
-    #[arg(long = "d-max", default_value_t = 1.0)]
+    #[arg(long = "d-max", default_value_t = 1.0, allow_negative_numbers = true)]
     pub d_max: f64,
     /// Number of size classes N_c.
     #[arg(long, default_value = "10", value_parser = parse_count_u32)]

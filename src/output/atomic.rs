@@ -69,7 +69,21 @@ pub fn write_with<E>(
         .tempfile_in(&dir)
         .map_err(WithError::Io)?;
     fill(tmp.path()).map_err(WithError::Fill)?;
+    publish_mode(tmp.path()).map_err(WithError::Io)?;
     tmp.persist(path).map_err(|e| WithError::Io(e.error))?;
+    Ok(())
+}
+
+/// Give a finished temporary the ordinary mode of a user's file (0644 on Unix; temporaries
+/// are created 0600).
+fn publish_mode(path: &Path) -> std::io::Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o644))?;
+    }
+    #[cfg(not(unix))]
+    let _ = path;
     Ok(())
 }
 
@@ -101,6 +115,12 @@ mod tests {
         write_file(&path, b"first").unwrap();
         write_file(&path, b"second").unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"second");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = std::fs::metadata(&path).unwrap().permissions().mode();
+            assert_eq!(mode & 0o777, 0o644);
+        }
         assert_eq!(entries(&dir.path().join("sub")), vec!["a.txt"]);
     }
 
