@@ -17,10 +17,10 @@ use crate::geometry::Particle;
 pub const SVG_MAX_DISCS: usize = 20_000;
 
 /// Largest PNG side in pixels (the box is scaled to fit, legend aside).
-pub const PNG_MAX_SIDE: u32 = 8000;
+pub const PNG_MAX_SIDE: u32 = 16000;
 
 /// Preferred PNG scale: pixels per unit length (the unit of `d_max`).
-const PNG_PX_PER_UNIT: f64 = 60.0;
+const PNG_PX_PER_UNIT: f64 = 120.0;
 
 /// SVG box width in user units (pixels at 100 % zoom).
 const SVG_BOX_WIDTH: f64 = 1200.0;
