@@ -10,6 +10,7 @@ pub mod cli;
 pub mod deposit;
 pub mod geometry;
 pub mod msgs;
+pub mod output;
 pub mod psd;
 #[cfg(feature = "mcap")]
 pub mod record;
