@@ -1,0 +1,167 @@
+//! Exact circle geometry of deposition: the site of a disc resting on two discs, the SPEC's
+//! two-contact stability rule, and where an arc of a dilated circle first enters another
+//! dilated circle or the floor.
+//!
+//! A placed disc of radius `r_l` "dilated by r" is the circle of radius `r_l + r` around its
+//! centre: the centre of a new disc of radius `r` touches the disc exactly on that circle.
+//! Angles are measured counter-clockwise from +x, in radians.
+
+use crate::geometry::Disc;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// The centre of a disc of radius `r` touching both `a` and `b` from above: the intersection of
+/// their circles dilated by `r` on the upper side of the line from the left centre to the right
+/// one. `None` when the dilated circles do not cross or the centres are vertically aligned (no
+/// stable site). Symmetric in `a`, `b` bit for bit.
+pub fn pair_site(a: Disc, b: Disc, r: f64) -> Option<[f64; 2]> {
+    let (a, b) = if a.x <= b.x { (a, b) } else { (b, a) };
+    let (ex, ey) = (b.x - a.x, b.y - a.y);
+    if ex <= 0.0 {
+        return None;
+    }
+    let d2 = ex * ex + ey * ey;
+    let d = d2.sqrt();
+    let (ra, rb) = (a.r + r, b.r + r);
+    let t = (d2 + ra * ra - rb * rb) / (2.0 * d);
+    let h2 = ra * ra - t * t;
+    if h2.is_nan() || h2 <= 0.0 {
+        return None;
+    }
+    let h = h2.sqrt();
+    let (ux, uy) = (ex / d, ey / d);
+    Some([a.x + t * ux - h * uy, a.y + t * uy + h * ux])
+}
+
+/// The point of disc `s`'s surface that a disc centred at `p` touches.
+pub fn contact_point(p: [f64; 2], s: Disc) -> [f64; 2] {
+    let (dx, dy) = (p[0] - s.x, p[1] - s.y);
+    let d = dx.hypot(dy);
+    [s.x + dx * s.r / d, s.y + dy * s.r / d]
+}
+
+/// SPEC §3 stability on two discs: both contact points lie below the centre `p` and `p`'s x lies
+/// strictly between the contact points' x.
+pub fn is_stable(p: [f64; 2], a: Disc, b: Disc) -> bool {
+    let ca = contact_point(p, a);
+    let cb = contact_point(p, b);
+    ca[1] < p[1] && cb[1] < p[1] && ca[0].min(cb[0]) < p[0] && p[0] < ca[0].max(cb[0])
+}
+
+/// Half-width of the interval of floor positions (centre at height `r`) that disc `l` excludes
+/// for a disc of radius `r`; `None` if `l` excludes none.
+pub fn floor_exclusion(l: Disc, r: f64) -> Option<f64> {
+    let big = l.r + r;
+    let dy = l.y - r;
+    let w2 = big * big - dy * dy;
+    (w2 > 0.0).then(|| w2.sqrt())
+}
+
+/// Direction of travel along a circle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Turn {
+    /// Angle decreasing: over the top from left to right, exterior on the left.
+    Clockwise,
+    /// Angle increasing: over the top from right to left.
+    CounterClockwise,
+}
+
+/// Angle of the point where travel along the circle `(c, big)` in direction `turn` enters the
+/// circle `(o, big_o)`, or `None` if the two circles do not cross.
+pub fn entry_angle(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64, turn: Turn) -> Option<f64> {
+    let (dx, dy) = (o[0] - c[0], o[1] - c[1]);
+    let d2 = dx * dx + dy * dy;
+    let d = d2.sqrt();
+    if d >= big + big_o || d <= (big - big_o).abs() {
+        return None;
+    }
+    let cos_a = ((d2 + big * big - big_o * big_o) / (2.0 * d * big)).clamp(-1.0, 1.0);
+    let alpha = cos_a.acos();
+    let phi = dy.atan2(dx);
+    Some(match turn {
+        Turn::Clockwise => phi + alpha,
+        Turn::CounterClockwise => phi - alpha,
+    })
+}
+
+/// Angle where travel along the circle `(c, big)` in direction `turn` goes below the line
+/// `y = line` (descending through it), or `None` if the circle stays above the line.
+pub fn floor_entry_angle(c: [f64; 2], big: f64, line: f64, turn: Turn) -> Option<f64> {
+    let s = (line - c[1]) / big;
+    if s <= -1.0 || s >= 1.0 {
+        return None;
+    }
+    Some(match turn {
+        Turn::Clockwise => s.asin(),
+        Turn::CounterClockwise => PI - s.asin(),
+    })
+}
+
+/// How far (radians, in `[0, 2π)`) travel from `from` in direction `turn` goes to reach `to`.
+pub fn sweep(from: f64, to: f64, turn: Turn) -> f64 {
+    match turn {
+        Turn::Clockwise => (from - to).rem_euclid(TAU),
+        Turn::CounterClockwise => (to - from).rem_euclid(TAU),
+    }
+}
+
+/// The angle of the top of a circle.
+pub const TOP: f64 = FRAC_PI_2;
+
+/// Point of the circle `(c, big)` at angle `theta`.
+pub fn at(c: [f64; 2], big: f64, theta: f64) -> [f64; 2] {
+    [c[0] + big * theta.cos(), c[1] + big * theta.sin()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn disc(x: f64, y: f64, r: f64) -> Disc {
+        Disc { x, y, r }
+    }
+
+    #[test]
+    fn site_on_two_touching_unit_discs_is_the_triangle_apex() {
+        let a = disc(0.0, 0.5, 0.5);
+        let b = disc(1.0, 0.5, 0.5);
+        let p = pair_site(a, b, 0.5).unwrap();
+        assert!((p[0] - 0.5).abs() < 1e-15);
+        assert!((p[1] - (0.5 + 3f64.sqrt() / 2.0)).abs() < 1e-15);
+        assert!(is_stable(p, a, b));
+        assert_eq!(pair_site(a, b, 0.5), pair_site(b, a, 0.5));
+    }
+
+    #[test]
+    fn site_beside_a_disc_on_top_is_unstable() {
+        let low = disc(0.0, 0.5, 0.5);
+        let high = disc(0.2, 1.48, 0.5);
+        let p = pair_site(low, high, 0.5).unwrap();
+        assert!(!is_stable(p, low, high));
+    }
+
+    #[test]
+    fn far_discs_have_no_site() {
+        assert!(pair_site(disc(0.0, 0.5, 0.5), disc(3.0, 0.5, 0.5), 0.5).is_none());
+        assert!(pair_site(disc(0.0, 0.5, 0.5), disc(0.0, 1.5, 0.5), 0.5).is_none());
+    }
+
+    #[test]
+    fn entry_angles_on_symmetric_circles() {
+        let c = [0.0, 0.0];
+        let o = [1.0, 0.0];
+        let cw = entry_angle(c, 1.0, o, 1.0, Turn::Clockwise).unwrap();
+        let ccw = entry_angle(c, 1.0, o, 1.0, Turn::CounterClockwise).unwrap();
+        assert!((cw - PI / 3.0).abs() < 1e-15);
+        assert!((ccw + PI / 3.0).abs() < 1e-15);
+        let f = floor_entry_angle([0.0, 0.5], 1.0, 0.0, Turn::Clockwise).unwrap();
+        assert!((f + PI / 6.0).abs() < 1e-15);
+        assert!((sweep(TOP, f, Turn::Clockwise) - (PI / 2.0 + PI / 6.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn floor_exclusion_of_a_floor_disc() {
+        let w = floor_exclusion(disc(0.0, 0.5, 0.5), 0.5).unwrap();
+        assert!((w - 1.0).abs() < 1e-15);
+        assert!(floor_exclusion(disc(0.0, 3.0, 0.5), 0.5).is_none());
+    }
+}

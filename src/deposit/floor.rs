@@ -1,0 +1,112 @@
+//! The floor rule of the potential-based protocol: every free, reachable floor position is
+//! equally low, and the disc goes to one drawn uniformly over their total length.
+
+use std::f64::consts::TAU;
+
+/// The gaps left on a circle of circumference `period` by the arcs `(start, length)` in
+/// `covered` (split at the period and sorted in place): `(from, to)` with `from < to`, `from`
+/// in `[0, period)`, sorted by `from`; a gap across the periodic edge has `to > period`. One gap
+/// `(0, period)` when nothing is covered.
+pub fn circle_gaps(covered: &mut Vec<(f64, f64)>, period: f64) -> Vec<(f64, f64)> {
+    let n = covered.len();
+    for i in 0..n {
+        let (s, l) = covered[i];
+        if l >= period {
+            return Vec::new();
+        }
+        let s = s.rem_euclid(period);
+        covered[i] = (s, l);
+        if s + l > period {
+            covered[i] = (s, period - s);
+            covered.push((0.0, s + l - period));
+        }
+    }
+    covered.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut gaps = Vec::new();
+    let mut end = 0.0;
+    for &(s, l) in covered.iter() {
+        if s > end {
+            gaps.push((end, s));
+        }
+        end = f64::max(end, s + l);
+    }
+    if end < period {
+        gaps.push((end, period));
+    }
+    // Join the stretch ending at L with the one starting at 0 across the periodic edge.
+    if gaps.len() > 1 && gaps[0].0 == 0.0 && gaps[gaps.len() - 1].1 == period {
+        let first = gaps.remove(0);
+        let last = gaps.len() - 1;
+        gaps[last].1 = period + first.1;
+    }
+    gaps
+}
+
+/// Angular version of [`circle_gaps`] (period 2π).
+pub fn arc_gaps(covered: &mut Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    circle_gaps(covered, TAU)
+}
+
+/// Canonical pieces of floor stretches `(from, to)` (from in `[0, L)`): stretches crossing `L`
+/// are split at it, and the pieces are sorted by start.
+pub fn canonical_pieces(stretches: &[(f64, f64)], width: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(stretches.len() + 1);
+    for &(a, b) in stretches {
+        if b > width {
+            out.push((a, width));
+            out.push((0.0, b - width));
+        } else {
+            out.push((a, b));
+        }
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    out
+}
+
+/// The abscissa at fraction `u` in `[0, 1)` of the total length of `pieces` (canonical order),
+/// or `None` when their total length is 0.
+pub fn pick(pieces: &[(f64, f64)], u: f64) -> Option<f64> {
+    let total: f64 = pieces.iter().map(|p| p.1 - p.0).sum();
+    if total <= 0.0 {
+        return None;
+    }
+    let mut t = u * total;
+    for &(a, b) in pieces {
+        let len = b - a;
+        if t < len {
+            return Some(a + t);
+        }
+        t -= len;
+    }
+    pieces.iter().rev().find(|p| p.1 > p.0).map(|p| p.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gaps_with_wrap() {
+        let mut c = vec![(9.0, 2.0), (4.0, 1.0)];
+        assert_eq!(circle_gaps(&mut c, 10.0), vec![(1.0, 4.0), (5.0, 9.0)]);
+        let mut none: Vec<(f64, f64)> = vec![];
+        assert_eq!(circle_gaps(&mut none, 10.0), vec![(0.0, 10.0)]);
+        let mut full = vec![(0.0, 6.0), (5.0, 6.0)];
+        assert!(circle_gaps(&mut full, 10.0).is_empty());
+        let mut wrap_covers_start = vec![(-1.0, 3.0), (5.0, 1.0)];
+        assert_eq!(circle_gaps(&mut wrap_covers_start, 10.0), vec![(2.0, 5.0), (6.0, 9.0)]);
+        let mut across = vec![(2.0, 1.0), (5.0, 1.0)];
+        assert_eq!(circle_gaps(&mut across, 10.0), vec![(3.0, 5.0), (6.0, 12.0)]);
+    }
+
+    #[test]
+    fn pick_is_uniform_over_pieces() {
+        let pieces = canonical_pieces(&[(8.0, 11.0), (4.0, 5.0)], 10.0);
+        assert_eq!(pieces, vec![(0.0, 1.0), (4.0, 5.0), (8.0, 10.0)]);
+        assert_eq!(pick(&pieces, 0.0), Some(0.0));
+        assert_eq!(pick(&pieces, 0.25 + 1e-9).map(|x| (x - 4.0).abs() < 1e-8), Some(true));
+        assert_eq!(pick(&pieces, 0.5), Some(8.0));
+        assert_eq!(pick(&pieces, 0.75), Some(9.0));
+        assert_eq!(pick(&[], 0.3), None);
+    }
+}

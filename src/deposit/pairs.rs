@@ -1,0 +1,244 @@
+//! Candidate pairs of the potential-based protocol and the radii for which they cannot hold a
+//! disc.
+//!
+//! The site of a disc of radius `r` on discs `a`, `b` moves along a hyperbola branch as `r`
+//! grows. For each pair we keep a set of *excluded* radii: where the site does not exist, is
+//! not stable, or overlaps a known blocker. Each excluded interval is computed from its exact
+//! boundary radii (closed-form solutions: the site vertically above a centre, level with a
+//! centre, or tangent to a third disc — the Apollonius problem) and shrunk by a relative margin,
+//! so exclusion only ever prunes radii that the exact test would reject: every radius near a
+//! boundary is still tested exactly.
+
+use super::circle;
+use crate::geometry::Disc;
+
+/// Relative margin by which excluded radius intervals are shrunk at each finite end.
+const MARGIN: f64 = 1e-9;
+
+/// A set of excluded radii: disjoint open intervals, sorted.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Excluded(Vec<(f64, f64)>);
+
+impl Excluded {
+    /// Whether radius `r` is excluded.
+    pub fn contains(&self, r: f64) -> bool {
+        self.0.iter().any(|&(a, b)| a < r && r < b)
+    }
+
+    /// The smallest radius of `[lo, hi]` that is not excluded.
+    pub fn first_allowed(&self, lo: f64, hi: f64) -> Option<f64> {
+        let mut r = lo;
+        for &(a, b) in &self.0 {
+            if a < r && r < b {
+                r = b;
+            }
+        }
+        (r <= hi).then_some(r)
+    }
+
+    /// Starts of the allowed stretches of `[lo, hi]`.
+    pub fn allowed_starts(&self, lo: f64, hi: f64) -> impl Iterator<Item = f64> + '_ {
+        let first = self.first_allowed(lo, hi);
+        first.into_iter().chain(
+            self.0
+                .iter()
+                .map(|&(_, b)| b)
+                .filter(move |&b| b > lo && b <= hi && first.is_some_and(|f| b > f)),
+        )
+    }
+
+    /// Exclude the open interval `(a, b)` shrunk by the margin (infinite ends stay infinite).
+    pub fn add(&mut self, a: f64, b: f64) {
+        let a = if a.is_finite() { a + MARGIN * a.abs().max(1e-300) } else { a };
+        let b = if b.is_finite() { b - MARGIN * b.abs() } else { b };
+        if !(a < b) {
+            return;
+        }
+        let (mut lo, mut hi) = (a, b);
+        self.0.retain(|&(x, y)| {
+            if y < lo || x > hi {
+                true
+            } else {
+                lo = lo.min(x);
+                hi = hi.max(y);
+                false
+            }
+        });
+        let at = self.0.partition_point(|&(x, _)| x < lo);
+        self.0.insert(at, (lo, hi));
+    }
+}
+
+/// Radii at which a pair's site on `(a, b)` may start or stop being stable: the site directly
+/// above either centre or level with either centre (each a linear equation in r).
+fn stability_splits(a: Disc, b: Disc, out: &mut Vec<f64>) {
+    let (a, b) = if a.x <= b.x { (a, b) } else { (b, a) };
+    let mut push = |num: f64, den: f64| {
+        let r = num / den;
+        if r.is_finite() {
+            out.push(r);
+        }
+    };
+    let (x, d) = (a.x - b.x, a.y + a.r - b.y);
+    push(b.r * b.r - x * x - d * d, 2.0 * (d - b.r));
+    let (x, d) = (b.x - a.x, b.y + b.r - a.y);
+    push(a.r * a.r - x * x - d * d, 2.0 * (d - a.r));
+    let (e, y) = (a.x + a.r - b.x, a.y - b.y);
+    push(b.r * b.r - e * e - y * y, 2.0 * (e - b.r));
+    let (e, y) = (b.x - b.r - a.x, b.y - a.y);
+    push(e * e + y * y - a.r * a.r, 2.0 * (e + a.r));
+}
+
+/// Radii at which the site on `(a, b)` is tangent to disc `c` (the Apollonius problem with all
+/// three tangencies external); `None` when the centres are collinear.
+fn tangency_splits(a: Disc, b: Disc, c: Disc, out: &mut Vec<f64>) -> Option<()> {
+    let (bx, by) = (b.x - a.x, b.y - a.y);
+    let (cx, cy) = (c.x - a.x, c.y - a.y);
+    let det = bx * cy - by * cx;
+    if det.abs() <= 1e-12 * bx.hypot(by) * cx.hypot(cy) {
+        return None;
+    }
+    let (b0, b1) = (0.5 * (bx * bx + by * by - b.r * b.r + a.r * a.r), a.r - b.r);
+    let (c0, c1) = (0.5 * (cx * cx + cy * cy - c.r * c.r + a.r * a.r), a.r - c.r);
+    let p0 = [(b0 * cy - c0 * by) / det, (c0 * bx - b0 * cx) / det];
+    let p1 = [(b1 * cy - c1 * by) / det, (c1 * bx - b1 * cx) / det];
+    let q2 = p1[0] * p1[0] + p1[1] * p1[1] - 1.0;
+    let q1 = 2.0 * (p0[0] * p1[0] + p0[1] * p1[1] - a.r);
+    let q0 = p0[0] * p0[0] + p0[1] * p0[1] - a.r * a.r;
+    if q2.abs() < 1e-14 * (q1.abs() + q0.abs()) {
+        if q1 != 0.0 {
+            out.push(-q0 / q1);
+        }
+        return Some(());
+    }
+    let disc = q1 * q1 - 4.0 * q2 * q0;
+    if disc >= 0.0 {
+        let s = disc.sqrt();
+        let q = -0.5 * (q1 + q1.signum() * s);
+        out.push(q / q2);
+        if q != 0.0 {
+            out.push(q0 / q);
+        }
+    }
+    Some(())
+}
+
+/// Exclude from `ex` every stretch of `[r_lo, r_hi]` between consecutive `splits` on which
+/// `bad(r)` holds at the midpoint and at a few more probes (outside `[r_lo, r_hi]` the ends
+/// extend to infinity).
+fn exclude_where(
+    ex: &mut Excluded,
+    splits: &mut Vec<f64>,
+    r_lo: f64,
+    r_hi: f64,
+    bad: impl Fn(f64) -> bool,
+) {
+    splits.retain(|&s| s > r_lo && s < r_hi);
+    splits.sort_by(f64::total_cmp);
+    splits.dedup();
+    let mut bounds = Vec::with_capacity(splits.len() + 2);
+    bounds.push(r_lo);
+    bounds.extend_from_slice(splits);
+    bounds.push(r_hi);
+    let last = bounds.len() - 2;
+    for (i, w) in bounds.windows(2).enumerate() {
+        let (a, b) = (w[0], w[1]);
+        if [0.5, 0.1, 0.9, 0.3, 0.7]
+            .iter()
+            .all(|t| bad(a + t * (b - a)))
+        {
+            let lo = if i == 0 { f64::NEG_INFINITY } else { a };
+            let hi = if i == last { f64::INFINITY } else { b };
+            ex.add(lo, hi);
+        }
+    }
+}
+
+/// Excluded radii of a new pair within `[r_lo, r_hi]`: where no stable site exists.
+pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64) -> Excluded {
+    let mut ex = Excluded::default();
+    let d = (b.x - a.x).hypot(b.y - a.y);
+    let r0 = 0.5 * (d - a.r - b.r);
+    let mut splits = vec![r0];
+    stability_splits(a, b, &mut splits);
+    exclude_where(&mut ex, &mut splits, r_lo, r_hi, |r| {
+        circle::pair_site(a, b, r).is_none_or(|p| !circle::is_stable(p, a, b))
+    });
+    ex
+}
+
+/// Add to `ex` the radii of `[r_lo, r_hi]` for which disc `c` overlaps the site on `(a, b)`.
+pub fn exclude_blocker(ex: &mut Excluded, a: Disc, b: Disc, c: Disc, r_lo: f64, r_hi: f64) {
+    let mut splits = Vec::with_capacity(2);
+    if tangency_splits(a, b, c, &mut splits).is_none() {
+        return;
+    }
+    exclude_where(ex, &mut splits, r_lo, r_hi, |r| {
+        circle::pair_site(a, b, r).is_some_and(|p| {
+            let big = c.r + r;
+            (p[0] - c.x).powi(2) + (p[1] - c.y).powi(2) < big * big
+        })
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn excluded_merge_and_first_allowed() {
+        let mut e = Excluded::default();
+        e.add(1.0, 2.0);
+        e.add(1.5, 3.0);
+        e.add(f64::NEG_INFINITY, 0.5);
+        assert_eq!(e.0.len(), 2);
+        assert!(e.contains(2.5));
+        assert!(!e.contains(0.75));
+        assert!(e.contains(-1.0));
+        assert_eq!(e.first_allowed(0.0, 10.0).map(|r| r > 0.49 && r < 0.51), Some(true));
+        assert_eq!(e.first_allowed(1.2, 10.0).map(|r| (r - 3.0).abs() < 1e-6), Some(true));
+        assert_eq!(e.first_allowed(1.2, 2.5), None);
+    }
+
+    fn disc() -> impl Strategy<Value = Disc> {
+        (-1.5f64..1.5, 0.0f64..1.5, 0.02f64..0.5).prop_map(|(x, y, r)| Disc { x, y, r })
+    }
+
+    fn separate(a: Disc, b: Disc) -> bool {
+        (a.x - b.x).hypot(a.y - b.y) > a.r + b.r
+    }
+
+    proptest! {
+        /// Every change of stability along r happens next to a computed split radius, so the
+        /// initial exclusion never removes a stable radius.
+        #[test]
+        fn exclusion_never_hides_a_stable_site(a in disc(), b in disc()) {
+            prop_assume!(separate(a, b));
+            let ex = initial_exclusion(a, b, 0.01, 0.5);
+            for i in 0..=2000 {
+                let r = 0.01 + 0.49 * i as f64 / 2000.0;
+                if circle::pair_site(a, b, r).is_some_and(|p| circle::is_stable(p, a, b)) {
+                    prop_assert!(!ex.contains(r), "stable at r = {r} but excluded: {ex:?}");
+                }
+            }
+        }
+
+        /// A blocker's exclusion never removes a radius at which it does not overlap the site.
+        #[test]
+        fn blocker_exclusion_is_exact(a in disc(), b in disc(), c in disc()) {
+            prop_assume!(separate(a, b) && separate(a, c) && separate(b, c));
+            let mut ex = Excluded::default();
+            exclude_blocker(&mut ex, a, b, c, 0.01, 0.5);
+            for i in 0..=2000 {
+                let r = 0.01 + 0.49 * i as f64 / 2000.0;
+                if let Some(p) = circle::pair_site(a, b, r) {
+                    let gap = (p[0] - c.x).hypot(p[1] - c.y) - (c.r + r);
+                    if gap >= 0.0 {
+                        prop_assert!(!ex.contains(r), "free at r = {r} but excluded");
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,496 @@
+//! The potential-based protocol (SPEC §3): each disc goes to the lowest free, stable site that
+//! is reachable from above; floor positions first, drawn uniformly over the free reachable
+//! floor; ties smallest x.
+//!
+//! How it stays fast and exact:
+//! - **Front.** Only discs that border the unbounded face of free space for the smallest radius
+//!   of the sample can touch a reachable site or block one, so only they are kept in a grid.
+//!   A disc leaves the front when its dilated circle is covered by its neighbours, or when every
+//!   free arc of it borders a bounded face (checked by walking, see [`super::walk`]) — each
+//!   only ever happens once, as obstacles are only added.
+//! - **Pairs.** Every pair of front discs close enough to hold a disc between them is a
+//!   candidate, with the set of radii for which it provably cannot ([`super::pairs`]). The radius
+//!   range of the sample is cut into geometric bins; each bin has a min-heap of the pairs that
+//!   may serve it, keyed by a lower bound of their site height.
+//! - **Search.** For a disc of radius r, pairs are popped in key order from r's bin and tested
+//!   exactly (site, stability, overlap with front discs within 1e−9·d_min, reachability by
+//!   walking); the search stops when the next key exceeds the best site found. A blocker found
+//!   on the way is turned into an excluded radius interval for that pair.
+
+use super::circle::{self, TOP};
+use super::floor;
+use super::grid::{Entry, Grid};
+use super::pairs::{self, Excluded};
+use super::walk::{Reach, Start, Walker};
+use crate::geometry::{Disc, Support};
+use crate::rng::{self, PackRng};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Ratio between the largest and the smallest radius of one search bin.
+const BIN_RATIO: f64 = 1.15;
+/// Most search bins.
+const MAX_BINS: usize = 64;
+/// Placements between two purges of dead heap entries.
+const PURGE_EVERY: usize = 4096;
+
+#[derive(Debug)]
+struct Pair {
+    j: u32,
+    k: u32,
+    shift: i8,
+    gen: u32,
+    live: bool,
+    excluded: Excluded,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+struct Entry2 {
+    key: u64,
+    slot: u32,
+    gen: u32,
+}
+
+#[derive(Debug)]
+struct Bin {
+    lo: f64,
+    hi: f64,
+    heap: BinaryHeap<Reverse<Entry2>>,
+}
+
+/// What testing a pair at one radius found.
+enum Outcome {
+    /// A valid, reachable site.
+    Site([f64; 2]),
+    /// Not valid now; keep the entry as it is.
+    Keep,
+    /// Not valid now; keep the entry with this (raised) key.
+    Rekey(u64),
+    /// The pair can no longer serve this bin.
+    DropEntry,
+    /// A disc of the pair left the front: the pair is dead.
+    Dead,
+}
+
+/// Non-negative f64 to an order-preserving integer key.
+fn key_bits(y: f64) -> u64 {
+    y.max(0.0).to_bits()
+}
+
+/// State of a potential-based deposition.
+#[derive(Debug)]
+pub struct Potential {
+    width: f64,
+    r_min: f64,
+    r_max: f64,
+    tol: f64,
+    discs: Vec<Disc>,
+    in_front: Vec<bool>,
+    front: Grid,
+    floor_open: bool,
+    bins: Vec<Bin>,
+    pairs: Vec<Pair>,
+    free_slots: Vec<u32>,
+    since_purge: usize,
+}
+
+/// Where a disc was put.
+#[derive(Clone, Copy, Debug)]
+pub struct Placement {
+    /// Centre, x in `[0, L)`.
+    pub disc: Disc,
+    /// The supports.
+    pub supports: [Option<Support>; 2],
+}
+
+impl Potential {
+    /// An empty bed of width `width` for discs with radii in `[r_min, r_max]`; the overlap
+    /// tolerance is `1e−9·2·r_min`.
+    pub fn new(width: f64, r_min: f64, r_max: f64) -> Self {
+        let nb = if r_max > r_min * (1.0 + 1e-12) {
+            (((r_max / r_min).ln() / BIN_RATIO.ln()).ceil() as usize).clamp(1, MAX_BINS)
+        } else {
+            1
+        };
+        let q = (r_max / r_min).powf(1.0 / nb as f64);
+        let bins = (0..nb)
+            .map(|i| Bin {
+                lo: if i == 0 { r_min } else { r_min * q.powi(i as i32) },
+                hi: if i + 1 == nb { r_max } else { r_min * q.powi(i as i32 + 1) },
+                heap: BinaryHeap::new(),
+            })
+            .collect();
+        Self {
+            width,
+            r_min,
+            r_max,
+            tol: 1e-9 * 2.0 * r_min,
+            discs: Vec::new(),
+            in_front: Vec::new(),
+            front: Grid::new(width, 2.0 * r_max),
+            floor_open: true,
+            bins,
+            pairs: Vec::new(),
+            free_slots: Vec::new(),
+            since_purge: 0,
+        }
+    }
+
+    /// Number of discs in the front.
+    pub fn front_len(&self) -> usize {
+        self.front.len()
+    }
+
+    fn bin_of(&self, r: f64) -> usize {
+        self.bins
+            .iter()
+            .position(|b| r <= b.hi)
+            .unwrap_or(self.bins.len() - 1)
+    }
+
+    fn pair_discs(&self, p: &Pair) -> (Disc, Disc) {
+        let a = self.discs[p.j as usize];
+        let mut b = self.discs[p.k as usize];
+        b.x += p.shift as f64 * self.width;
+        (a, b)
+    }
+
+    /// Place a disc of radius `r`; `rng` is drawn from only for a floor position.
+    pub fn place(&mut self, r: f64, rng: &mut PackRng) -> Option<Placement> {
+        let placed = self.place_on_floor(r, rng).or_else(|| self.place_on_pair(r))?;
+        self.add(placed.disc);
+        Some(placed)
+    }
+
+    /// Free floor stretches `(from, to)` at radius `r` that are reachable, canonical pieces.
+    fn floor_pieces(&self, r: f64) -> Vec<(f64, f64)> {
+        let mut covered = Vec::new();
+        self.front
+            .for_each_in_rows(0.0, 2.0 * r + self.r_max, |e| {
+                if let Some(w) = circle::floor_exclusion(e.disc, r) {
+                    covered.push((e.disc.x - w, 2.0 * w));
+                }
+            });
+        let walker = Walker::new(&self.front, self.width, r, self.r_max);
+        let mut visited = Vec::new();
+        let gaps: Vec<(f64, f64)> = floor::circle_gaps(&mut covered, self.width)
+            .into_iter()
+            .filter(|&(a, b)| {
+                b > a && (self.front.is_empty() || walker.walk(Start::Floor { x: a }, &mut visited) == Reach::Outer)
+            })
+            .collect();
+        floor::canonical_pieces(&gaps, self.width)
+    }
+
+    fn place_on_floor(&mut self, r: f64, rng: &mut PackRng) -> Option<Placement> {
+        if !self.floor_open {
+            return None;
+        }
+        let pieces = self.floor_pieces(r);
+        if pieces.is_empty() {
+            // Free reachable floor only shrinks with r and with time: none at r_min means none
+            // ever again.
+            if r <= self.r_min || self.floor_pieces(self.r_min).is_empty() {
+                self.floor_open = false;
+            }
+            return None;
+        }
+        let x = floor::pick(&pieces, rng::uniform(rng))?;
+        Some(Placement {
+            disc: Disc { x: self.wrap(x), y: r, r },
+            supports: [Some(Support::Floor), None],
+        })
+    }
+
+    fn wrap(&self, x: f64) -> f64 {
+        crate::geometry::PeriodicBox::new(self.width).wrap(x)
+    }
+
+    /// Test pair `slot` at radius `r`: the site if valid, otherwise whether it may still serve
+    /// bin `b` (with its possibly raised key).
+    fn test_pair(&mut self, slot: u32, r: f64, b: usize) -> Outcome {
+        let p = &self.pairs[slot as usize];
+        if !self.in_front[p.j as usize] || !self.in_front[p.k as usize] {
+            return Outcome::Dead;
+        }
+        let (lo, hi) = (self.bins[b].lo, self.bins[b].hi);
+        let rekey = |key: Option<u64>| key.map_or(Outcome::DropEntry, Outcome::Rekey);
+        if p.excluded.contains(r) {
+            return rekey(self.bin_key(slot, lo, hi));
+        }
+        let (da, db) = self.pair_discs(p);
+        let Some(site) = circle::pair_site(da, db, r) else {
+            return Outcome::Keep;
+        };
+        if !circle::is_stable(site, da, db) || site[1] < r - self.tol {
+            return Outcome::Keep;
+        }
+        let (tol, rr) = (self.tol, r);
+        let (ja, kb) = (p.j, p.k);
+        let mut blocker: Option<Entry> = None;
+        self.front
+            .any_in(site[0], r + self.r_max, site[1] - r - self.r_max, site[1] + r + self.r_max, |e| {
+                let big = e.disc.r + rr - tol;
+                let (dx, dy) = (e.disc.x - site[0], e.disc.y - site[1]);
+                let is_support = (e.id == ja && (e.disc.x - da.x).abs() < 1e-9)
+                    || (e.id == kb && (e.disc.x - db.x).abs() < 1e-9);
+                if !is_support && dx * dx + dy * dy < big * big {
+                    blocker = Some(e);
+                    true
+                } else {
+                    false
+                }
+            });
+        if let Some(e) = blocker {
+            let (r_lo, r_hi) = (self.r_min, self.r_max);
+            pairs::exclude_blocker(&mut self.pairs[slot as usize].excluded, da, db, e.disc, r_lo, r_hi);
+            return rekey(self.bin_key(slot, lo, hi));
+        }
+        let right = if da.x > db.x { (ja, da) } else { (kb, db) };
+        let walker = Walker::new(&self.front, self.width, r, self.r_max);
+        let theta = (site[1] - right.1.y).atan2(site[0] - right.1.x);
+        let start = Start::Circle {
+            id: right.0,
+            disc: right.1,
+            theta,
+        };
+        if walker.walk(start, &mut Vec::new()) == Reach::Outer {
+            Outcome::Site(site)
+        } else {
+            Outcome::Keep
+        }
+    }
+
+    /// A lower bound of the site height of pair `slot` over its allowed radii in `[lo, hi]`,
+    /// as a heap key; `None` if it has none there.
+    fn bin_key(&self, slot: u32, lo: f64, hi: f64) -> Option<u64> {
+        let p = &self.pairs[slot as usize];
+        let (a, b) = self.pair_discs(p);
+        let floor_key = a.y.max(b.y);
+        let mut key = f64::INFINITY;
+        for r in p.excluded.allowed_starts(lo, hi) {
+            let y = circle::pair_site(a, b, r).map_or(floor_key, |s| s[1] - 1e-7 * (1.0 + r));
+            key = key.min(y.max(floor_key));
+        }
+        key.is_finite().then(|| key_bits(key))
+    }
+
+    fn place_on_pair(&mut self, r: f64) -> Option<Placement> {
+        let b = self.bin_of(r);
+        let mut best: Option<([f64; 2], u32)> = None;
+        let mut retry: Vec<Entry2> = Vec::new();
+        while let Some(&Reverse(top)) = self.bins[b].heap.peek() {
+            if let Some((s, _)) = best {
+                if top.key > key_bits(s[1]) {
+                    break;
+                }
+            }
+            self.bins[b].heap.pop();
+            let p = &self.pairs[top.slot as usize];
+            if !p.live || p.gen != top.gen {
+                continue;
+            }
+            match self.test_pair(top.slot, r, b) {
+                Outcome::Site(site) => {
+                    let better = best.is_none_or(|(s, _)| {
+                        site[1] < s[1] || (site[1] == s[1] && self.wrap(site[0]) < self.wrap(s[0]))
+                    });
+                    if better {
+                        best = Some((site, top.slot));
+                    }
+                    retry.push(top);
+                }
+                Outcome::Keep => retry.push(top),
+                Outcome::Rekey(key) => retry.push(Entry2 {
+                    key: key.max(top.key),
+                    ..top
+                }),
+                Outcome::DropEntry => {}
+                Outcome::Dead => self.kill(top.slot),
+            }
+        }
+        for e in retry {
+            self.bins[b].heap.push(Reverse(e));
+        }
+        let (site, slot) = best?;
+        let p = &self.pairs[slot as usize];
+        Some(Placement {
+            disc: Disc {
+                x: self.wrap(site[0]),
+                y: site[1],
+                r,
+            },
+            supports: [Some(Support::Disc(p.j)), Some(Support::Disc(p.k))],
+        })
+    }
+
+    fn kill(&mut self, slot: u32) {
+        let p = &mut self.pairs[slot as usize];
+        if p.live {
+            p.live = false;
+            p.gen = p.gen.wrapping_add(1);
+            p.excluded = Excluded::default();
+            self.free_slots.push(slot);
+        }
+    }
+
+    /// Record a placed disc: front, new pairs, burials.
+    fn add(&mut self, disc: Disc) {
+        let n = self.discs.len() as u32;
+        self.discs.push(disc);
+        self.in_front.push(true);
+        self.front.insert(n, disc);
+        let reach = disc.r + 3.0 * self.r_max;
+        let mut partners = Vec::new();
+        self.front.for_each_near(disc.x, disc.y, reach, |e| {
+            let shift = ((e.disc.x - self.discs[e.id as usize].x) / self.width).round() as i8;
+            let d = (e.disc.x - disc.x).hypot(e.disc.y - disc.y);
+            if d < disc.r + e.disc.r + 2.0 * self.r_max && !(e.id == n && shift <= 0) {
+                partners.push((e.id, shift));
+            }
+        });
+        for (m, shift) in partners {
+            let (j, k, shift) = if m < n { (m, n, -shift) } else { (n, m, shift) };
+            self.new_pair(j, k, shift);
+        }
+        self.bury_around(n);
+        self.since_purge += 1;
+        if self.since_purge >= PURGE_EVERY {
+            self.purge();
+        }
+    }
+
+    fn new_pair(&mut self, j: u32, k: u32, shift: i8) {
+        let mut p = Pair {
+            j,
+            k,
+            shift,
+            gen: 0,
+            live: true,
+            excluded: Excluded::default(),
+        };
+        let (a, b) = self.pair_discs(&p);
+        p.excluded = pairs::initial_exclusion(a, b, self.r_min, self.r_max);
+        if p.excluded.first_allowed(self.r_min, self.r_max).is_none() {
+            return;
+        }
+        let slot = match self.free_slots.pop() {
+            Some(s) => {
+                p.gen = self.pairs[s as usize].gen;
+                self.pairs[s as usize] = p;
+                s
+            }
+            None => {
+                self.pairs.push(p);
+                (self.pairs.len() - 1) as u32
+            }
+        };
+        let gen = self.pairs[slot as usize].gen;
+        for b in 0..self.bins.len() {
+            let (lo, hi) = (self.bins[b].lo, self.bins[b].hi);
+            if let Some(key) = self.bin_key(slot, lo, hi) {
+                self.bins[b].heap.push(Reverse(Entry2 { key, slot, gen }));
+            }
+        }
+    }
+
+    /// Drop heap entries of dead pairs.
+    fn purge(&mut self) {
+        self.since_purge = 0;
+        let dead: Vec<u32> = (0..self.pairs.len() as u32)
+            .filter(|&s| {
+                let p = &self.pairs[s as usize];
+                p.live && (!self.in_front[p.j as usize] || !self.in_front[p.k as usize])
+            })
+            .collect();
+        for s in dead {
+            self.kill(s);
+        }
+        let pairs = &self.pairs;
+        for bin in &mut self.bins {
+            bin.heap.retain(|Reverse(e)| {
+                let p = &pairs[e.slot as usize];
+                p.live && p.gen == e.gen
+            });
+        }
+    }
+
+    /// Whether disc `m` (image `disc`) no longer borders the unbounded face at radius r_min.
+    /// The ids on the walks that closed are appended to `pockets`.
+    fn is_buried(&self, m: u32, pockets: &mut Vec<u32>) -> bool {
+        let r = self.r_min;
+        let disc = self.discs[m as usize];
+        let big = disc.r + r;
+        let c = [disc.x, disc.y];
+        let mut covered = Vec::new();
+        self.front.for_each_near(disc.x, disc.y, big + self.r_max + r, |e| {
+            if e.id == m && (e.disc.x - disc.x).abs() < 1e-9 {
+                return;
+            }
+            let o = [e.disc.x, e.disc.y];
+            if let (Some(hi), Some(lo)) = (
+                circle::entry_angle(c, big, o, e.disc.r + r, circle::Turn::Clockwise),
+                circle::entry_angle(c, big, o, e.disc.r + r, circle::Turn::CounterClockwise),
+            ) {
+                covered.push((lo, hi - lo));
+            }
+        });
+        if let (Some(a), Some(b)) = (
+            circle::floor_entry_angle(c, big, r, circle::Turn::CounterClockwise),
+            circle::floor_entry_angle(c, big, r, circle::Turn::Clockwise),
+        ) {
+            covered.push((a, b + std::f64::consts::TAU - a));
+        }
+        let arcs = floor::arc_gaps(&mut covered);
+        let walker = Walker::new(&self.front, self.width, r, self.r_max);
+        for (u, v) in arcs {
+            let top_in = (TOP - u).rem_euclid(std::f64::consts::TAU) < v - u;
+            if top_in && walker.free_up(circle::at(c, big, TOP), Some((m, disc))) {
+                return false;
+            }
+            let mut visited = Vec::new();
+            let theta = 0.5 * (u + v);
+            match walker.walk(Start::Circle { id: m, disc, theta }, &mut visited) {
+                Reach::Outer => return false,
+                Reach::Pocket | Reach::Tunnel => pockets.extend(visited),
+            }
+        }
+        true
+    }
+
+    /// Remove from the front the discs that the new disc `n` buried.
+    fn bury_around(&mut self, n: u32) {
+        let d = self.discs[n as usize];
+        let r = self.r_min;
+        let mut queue = vec![n];
+        self.front.for_each_near(d.x, d.y, d.r + self.r_max + 2.0 * r, |e| {
+            let dist = (e.disc.x - d.x).hypot(e.disc.y - d.y);
+            if e.id != n && dist < d.r + e.disc.r + 2.0 * r {
+                queue.push(e.id);
+            }
+        });
+        queue.sort_unstable();
+        queue.dedup();
+        let mut checked: Vec<u32> = Vec::new();
+        let mut i = 0;
+        while i < queue.len() && checked.len() < 256 {
+            let m = queue[i];
+            i += 1;
+            if checked.contains(&m) || !self.in_front[m as usize] {
+                continue;
+            }
+            checked.push(m);
+            let mut pockets = Vec::new();
+            if self.is_buried(m, &mut pockets) {
+                self.in_front[m as usize] = false;
+                let disc = self.discs[m as usize];
+                self.front.remove(m, disc);
+            }
+            for p in pockets {
+                if !queue.contains(&p) {
+                    queue.push(p);
+                }
+            }
+        }
+    }
+}

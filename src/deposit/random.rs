@@ -1,0 +1,233 @@
+//! The random protocol (SPEC §3): a disc dropped at a uniform x falls vertically, rolls
+//! downhill on what it hits, and stops on the floor, on the floor plus one disc, or on two discs
+//! by the two-contact stability rule.
+//!
+//! Where the SPEC's rule has no move — the pivot's downhill direction runs straight into the
+//! other support, whose contact lies above the centre (a disc wedged under an overhang) — the
+//! disc stays there: it cannot move without overlap. Such placements are counted
+//! ([`RandomFall::wedged`]).
+
+use super::circle::{self, Turn};
+use super::grid::{Entry, Grid};
+use super::potential::Placement;
+use crate::geometry::{Disc, PeriodicBox, Support};
+use crate::rng::{self, PackRng};
+use std::f64::consts::PI;
+
+/// Most fall/roll steps for one disc before it is left where it is.
+const MAX_STEPS: usize = 10_000;
+
+/// State of a random-protocol deposition.
+#[derive(Debug)]
+pub struct RandomFall {
+    bx: PeriodicBox,
+    r_max: f64,
+    grid: Grid,
+    wedged: u64,
+}
+
+#[derive(Clone, Copy)]
+enum Motion {
+    Fall { x: f64, from_y: f64, skip: Option<Entry> },
+    Roll { on: Entry, theta: f64, turn: Turn },
+}
+
+fn same(a: &Entry, b: &Entry) -> bool {
+    a.id == b.id && (a.disc.x - b.disc.x).abs() < 1e-9
+}
+
+impl RandomFall {
+    /// An empty bed of width `width` for discs of radius at most `r_max`.
+    pub fn new(width: f64, r_max: f64) -> Self {
+        Self {
+            bx: PeriodicBox::new(width),
+            r_max,
+            grid: Grid::new(width, 2.0 * r_max),
+            wedged: 0,
+        }
+    }
+
+    /// Discs left where the stability rule had no move.
+    pub fn wedged(&self) -> u64 {
+        self.wedged
+    }
+
+    fn side(x: f64, cx: f64, rng: &mut PackRng) -> Turn {
+        if x > cx || (x == cx && rng::uniform(rng) < 0.5) {
+            Turn::Clockwise
+        } else {
+            Turn::CounterClockwise
+        }
+    }
+
+    /// First contact of a disc of radius `r` falling at `x` from height `from_y`.
+    fn fall(&self, x: f64, from_y: f64, skip: Option<Entry>, r: f64) -> Option<(Entry, f64)> {
+        let reach = r + self.r_max;
+        let mut best: Option<(Entry, f64)> = None;
+        let limit = from_y + 1e-12 * (1.0 + from_y.abs().min(1e300));
+        self.grid.scan_down(x, reach, from_y.min(self.grid.top()) + reach, |e, row_top| {
+            let Some(e) = e else {
+                return best.is_some_and(|(_, y)| row_top + reach < y);
+            };
+            if skip.is_some_and(|s| same(&s, &e)) {
+                return false;
+            }
+            let big = e.disc.r + r;
+            let dx = x - e.disc.x;
+            if dx.abs() < big {
+                let cap = e.disc.y + (big * big - dx * dx).sqrt();
+                if cap <= limit && best.is_none_or(|(_, y)| cap > y) {
+                    best = Some((e, cap));
+                }
+            }
+            false
+        });
+        best
+    }
+
+    /// Place a disc of radius `r`.
+    pub fn place(&mut self, r: f64, rng: &mut PackRng) -> Placement {
+        let x0 = rng::uniform(rng) * self.bx.width;
+        let mut motion = Motion::Fall {
+            x: x0,
+            from_y: f64::INFINITY,
+            skip: None,
+        };
+        let mut done = None;
+        for _ in 0..MAX_STEPS {
+            match motion {
+                Motion::Fall { x, from_y, skip } => match self.fall(x, from_y, skip, r) {
+                    Some((e, y)) if y > r => {
+                        let turn = Self::side(x, e.disc.x, rng);
+                        let theta = (y - e.disc.y).atan2(x - e.disc.x);
+                        motion = Motion::Roll { on: e, theta, turn };
+                    }
+                    _ => {
+                        done = Some(([x, r], [Some(Support::Floor), None]));
+                        break;
+                    }
+                },
+                Motion::Roll { on, theta, turn } => match self.roll(on, theta, turn, r, rng) {
+                    Ok(m) => motion = m,
+                    Err(rest) => {
+                        done = Some(rest);
+                        break;
+                    }
+                },
+            }
+        }
+        let (p, supports) = done.unwrap_or_else(|| {
+            self.wedged += 1;
+            match motion {
+                Motion::Roll { on, theta, .. } => (
+                    circle::at([on.disc.x, on.disc.y], on.disc.r + r, theta),
+                    [Some(Support::Disc(on.id)), None],
+                ),
+                Motion::Fall { x, .. } => ([x, r], [Some(Support::Floor), None]),
+            }
+        });
+        let disc = Disc {
+            x: self.bx.wrap(p[0]),
+            y: p[1],
+            r,
+        };
+        self.grid.insert(self.grid.len() as u32, disc);
+        Placement { disc, supports }
+    }
+
+    /// One roll on `on` from angle `theta`: the next motion, or the resting position.
+    #[allow(clippy::type_complexity)]
+    fn roll(
+        &mut self,
+        on: Entry,
+        theta: f64,
+        turn: Turn,
+        r: f64,
+        rng: &mut PackRng,
+    ) -> Result<Motion, ([f64; 2], [Option<Support>; 2])> {
+        let c = [on.disc.x, on.disc.y];
+        let big = on.disc.r + r;
+        let equator = match turn {
+            Turn::Clockwise => 0.0,
+            Turn::CounterClockwise => PI,
+        };
+        let mut best = circle::sweep(theta, equator, turn);
+        let mut hit: Option<Option<Entry>> = None;
+        self.grid.for_each_near(c[0], c[1], big + r + self.r_max, |e| {
+            if same(&e, &on) {
+                return;
+            }
+            if let Some(a) = circle::entry_angle(c, big, [e.disc.x, e.disc.y], e.disc.r + r, turn) {
+                let d = circle::sweep(theta, a, turn);
+                if d < best {
+                    best = d;
+                    hit = Some(Some(e));
+                }
+            }
+        });
+        if let Some(a) = circle::floor_entry_angle(c, big, r, turn) {
+            let d = circle::sweep(theta, a, turn);
+            if d < best {
+                best = d;
+                hit = Some(None);
+            }
+        }
+        let angle = match turn {
+            Turn::Clockwise => theta - best,
+            Turn::CounterClockwise => theta + best,
+        };
+        let q = circle::at(c, big, angle);
+        match hit {
+            None => Ok(Motion::Fall {
+                x: q[0],
+                from_y: q[1],
+                skip: Some(on),
+            }),
+            Some(None) => Err((
+                [q[0], r],
+                [Some(Support::Disc(on.id)), Some(Support::Floor)],
+            )),
+            Some(Some(k)) => {
+                let supports = [Some(Support::Disc(on.id)), Some(Support::Disc(k.id))];
+                if circle::is_stable(q, on.disc, k.disc) {
+                    return Err((q, supports));
+                }
+                let below = |s: &Entry| {
+                    let cp = circle::contact_point(q, s.disc);
+                    (cp[1] < q[1]).then(|| (cp[0] - q[0]).abs())
+                };
+                let pivot = match (below(&on), below(&k)) {
+                    (Some(a), Some(b)) if b < a => k,
+                    (Some(_), _) => on,
+                    (None, Some(_)) => k,
+                    (None, None) => {
+                        return Ok(Motion::Fall {
+                            x: q[0],
+                            from_y: q[1],
+                            skip: Some(on),
+                        })
+                    }
+                };
+                let other = if same(&pivot, &on) { k } else { on };
+                let turn = Self::side(q[0], pivot.disc.x, rng);
+                let pc = [pivot.disc.x, pivot.disc.y];
+                let pbig = pivot.disc.r + r;
+                let theta = (q[1] - pc[1]).atan2(q[0] - pc[0]);
+                let into_other = circle::entry_angle(pc, pbig, [other.disc.x, other.disc.y], other.disc.r + r, turn)
+                    .is_some_and(|a| {
+                        let d = circle::sweep(theta, a, turn);
+                        d < 1e-9 || d > 2.0 * PI - 1e-9
+                    });
+                if into_other {
+                    self.wedged += 1;
+                    return Err((q, supports));
+                }
+                Ok(Motion::Roll {
+                    on: pivot,
+                    theta,
+                    turn,
+                })
+            }
+        }
+    }
+}
