@@ -61,13 +61,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let a = grid_axis("a-range", args.a_range.0, args.a_range.1, args.steps)?;
     let b = grid_axis("b-range", args.b_range.0, args.b_range.1, args.steps)?;
     let rows = accessible_domain(&base, &a, &b, limits)?;
-    atomic::ensure_dir(&args.out).map_err(|e| {
-        ParamError::new(
-            "out",
-            args.out.display(),
-            format!("a writable directory ({e})"),
-        )
-    })?;
+    super::prepare_out(&args.out)?;
     atomic::write_file(&args.out.join("domain.csv"), csv(&rows, limits).as_bytes())?;
     domain_plot::write(
         &rows,

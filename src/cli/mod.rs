@@ -1,6 +1,8 @@
 //! The `polypack` command line: one subcommand per file of this folder.
 
+pub mod bench;
 pub mod domain;
+pub mod pack;
 pub mod psd;
 pub mod psd_args;
 
@@ -22,6 +24,10 @@ pub enum Command {
     Psd(psd::Args),
     /// Map the accessible domain of shape parameters (a, b) (paper Fig. 6) to CSV, SVG, PNG.
     Domain(domain::Args),
+    /// Build one packing and write particles.csv, packing.json, descriptors.json, a snapshot.
+    Pack(pack::Args),
+    /// Time depositions: median time, discs/s, peak memory per disc.
+    Bench(bench::Args),
 }
 
 /// Run the parsed command line; returns the process exit code.
@@ -29,7 +35,16 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Psd(args) => psd::run(args),
         Command::Domain(args) => domain::run(args),
+        Command::Pack(args) => pack::run(args),
+        Command::Bench(args) => bench::run(args),
     }
+}
+
+/// Create the output directory `dir` and check it is writable; the error names `out`.
+pub fn prepare_out(dir: &std::path::Path) -> Result<(), crate::validate::ParamError> {
+    crate::output::atomic::ensure_dir(dir).map_err(|e| {
+        crate::validate::ParamError::new("out", dir.display(), format!("a writable directory ({e})"))
+    })
 }
 
 /// Exit status for an error: 2 for invalid input (a [`ParamError`](crate::validate::ParamError)
@@ -39,6 +54,10 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         c.downcast_ref::<crate::validate::ParamError>().is_some()
             || c.downcast_ref::<crate::psd::PsdError>().is_some()
             || c.downcast_ref::<clap::Error>().is_some()
+            || matches!(
+                c.downcast_ref::<crate::deposit::DepositError>(),
+                Some(crate::deposit::DepositError::Param(_) | crate::deposit::DepositError::Psd(_))
+            )
     });
     if bad_input {
         2

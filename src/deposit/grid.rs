@@ -1,4 +1,11 @@
-//! A uniform grid of disc centres over the periodic box, growing upward with the bed.
+//! A multi-level uniform grid of disc centres over the periodic box, growing upward with the
+//! bed.
+//!
+//! Discs are binned by radius into levels (each level's radii within a factor 2), each level a
+//! grid with cells about one of its largest diameters wide, so a query near a small disc does
+//! not wade through thousands of small discs at the reach of the largest one: every query says
+//! how far beyond a disc's own radius it reaches (`extra`), and each level widens that by its own
+//! largest radius only.
 //!
 //! Queries return periodic *images*: a disc is reported once for every image whose centre lies
 //! in the queried x-range, with its x shifted by a multiple of the box width, so callers work in
@@ -15,29 +22,121 @@ pub struct Entry {
     pub disc: Disc,
 }
 
-/// Grid of square-ish cells, `ncols` across the box width, rows added as discs rise.
+/// Discs with radii up to `r_max` in cells `cw` wide, `ncols` across the box.
 #[derive(Debug)]
-pub struct Grid {
+struct Level {
+    r_max: f64,
     width: f64,
     ncols: i64,
     cw: f64,
     cells: Vec<Vec<Entry>>,
     top_row: i64,
-    len: usize,
 }
 
-impl Grid {
-    /// An empty grid over a box of width `width` with cells about `cell` wide (at least one
-    /// column).
-    pub fn new(width: f64, cell: f64) -> Self {
-        let ncols = ((width / cell).floor() as i64).max(1);
+impl Level {
+    fn new(width: f64, r_max: f64) -> Self {
+        let ncols = ((width / (2.0 * r_max)).floor() as i64).max(1);
         Self {
+            r_max,
             width,
             ncols,
             cw: width / ncols as f64,
             cells: Vec::new(),
             top_row: -1,
+        }
+    }
+
+    fn row(&self, y: f64) -> i64 {
+        ((y / self.cw).floor() as i64).max(0)
+    }
+
+    fn col(&self, x: f64) -> i64 {
+        ((x / self.cw).floor() as i64).clamp(0, self.ncols - 1)
+    }
+
+    fn index(&self, row: i64, col: i64) -> usize {
+        (row * self.ncols + col) as usize
+    }
+
+    fn insert(&mut self, e: Entry) {
+        let (row, col) = (self.row(e.disc.y), self.col(e.disc.x));
+        let need = ((row + 1) * self.ncols) as usize;
+        if self.cells.len() < need {
+            self.cells.resize_with(need, Vec::new);
+        }
+        self.top_row = self.top_row.max(row);
+        let i = self.index(row, col);
+        self.cells[i].push(e);
+    }
+
+    fn remove(&mut self, id: u32, disc: Disc) -> bool {
+        let i = self.index(self.row(disc.y), self.col(disc.x));
+        let Some(cell) = self.cells.get_mut(i) else {
+            return false;
+        };
+        let Some(pos) = cell.iter().position(|e| e.id == id) else {
+            return false;
+        };
+        cell.swap_remove(pos);
+        if cell.is_empty() {
+            cell.shrink_to_fit();
+        }
+        true
+    }
+
+    fn scan(&self, row: i64, c0: i64, c1: i64, f: &mut impl FnMut(Entry) -> bool) -> bool {
+        for kc in c0..=c1 {
+            let col = kc.rem_euclid(self.ncols);
+            let shift = kc.div_euclid(self.ncols) as f64 * self.width;
+            for e in &self.cells[self.index(row, col)] {
+                let mut e = *e;
+                e.disc.x += shift;
+                if f(e) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    fn any_rect(&self, x: [f64; 2], y: [f64; 2], extra: f64, f: &mut impl FnMut(Entry) -> bool) -> bool {
+        let m = extra + self.r_max;
+        if self.top_row < 0 || y[1] + m < 0.0 {
+            return false;
+        }
+        let c0 = ((x[0] - m) / self.cw).floor() as i64;
+        let c1 = ((x[1] + m) / self.cw).floor() as i64;
+        let r1 = self.row(y[1] + m).min(self.top_row);
+        (self.row(y[0] - m)..=r1).any(|row| self.scan(row, c0, c1, f))
+    }
+}
+
+/// The grid: one [`Level`] per factor 2 of radius.
+#[derive(Debug)]
+pub struct Grid {
+    levels: Vec<Level>,
+    r_max: f64,
+    len: usize,
+}
+
+impl Grid {
+    /// An empty grid over a box of width `width` for discs with radii in `[r_min, r_max]`.
+    pub fn new(width: f64, r_min: f64, r_max: f64) -> Self {
+        let n = ((r_max / r_min.max(r_max * 1e-6)).log2().floor() as usize + 1).min(24);
+        let levels = (0..n).map(|k| Level::new(width, r_max / (1u64 << k) as f64)).collect();
+        Self {
+            levels,
+            r_max,
             len: 0,
+        }
+    }
+
+    fn level_of(&self, r: f64) -> usize {
+        let k = (self.r_max / r).log2().floor();
+        if k.is_finite() && k > 0.0 {
+            (k as usize).min(self.levels.len() - 1)
+        } else {
+            0
         }
     }
 
@@ -51,142 +150,94 @@ impl Grid {
         self.len == 0
     }
 
-    /// Height of the top of the highest row holding a disc centre (0 when empty).
+    /// A height above every stored disc centre (0 when empty).
     pub fn top(&self) -> f64 {
-        (self.top_row + 1) as f64 * self.cw
-    }
-
-    fn row(&self, y: f64) -> i64 {
-        ((y / self.cw).floor() as i64).max(0)
-    }
-
-    fn index(&self, row: i64, col: i64) -> usize {
-        (row * self.ncols + col) as usize
+        self.levels
+            .iter()
+            .map(|l| (l.top_row + 1) as f64 * l.cw)
+            .fold(0.0, f64::max)
     }
 
     /// Store disc `id` (centre x in `[0, L)`).
     pub fn insert(&mut self, id: u32, disc: Disc) {
-        let row = self.row(disc.y);
-        let col = ((disc.x / self.cw).floor() as i64).clamp(0, self.ncols - 1);
-        let need = ((row + 1) * self.ncols) as usize;
-        if self.cells.len() < need {
-            self.cells.resize_with(need, Vec::new);
-        }
-        self.top_row = self.top_row.max(row);
-        let i = self.index(row, col);
-        self.cells[i].push(Entry { id, disc });
+        let k = self.level_of(disc.r);
+        self.levels[k].insert(Entry { id, disc });
         self.len += 1;
     }
 
     /// Remove disc `id`, stored with centre `disc`; returns whether it was there.
     pub fn remove(&mut self, id: u32, disc: Disc) -> bool {
-        let row = self.row(disc.y);
-        let col = ((disc.x / self.cw).floor() as i64).clamp(0, self.ncols - 1);
-        let i = self.index(row, col);
-        let Some(cell) = self.cells.get_mut(i) else {
-            return false;
-        };
-        let Some(pos) = cell.iter().position(|e| e.id == id) else {
-            return false;
-        };
-        cell.swap_remove(pos);
-        if cell.is_empty() {
-            cell.shrink_to_fit();
-        }
-        self.len -= 1;
-        true
+        let k = self.level_of(disc.r);
+        let removed = self.levels[k].remove(id, disc);
+        self.len -= removed as usize;
+        removed
     }
 
-    /// Call `f` for every image of every disc whose centre lies in
-    /// `[x − reach, x + reach] × [y_lo, y_hi]` (and possibly a little beyond: callers test
-    /// exact distances), until `f` returns `true`; returns whether it did.
-    pub fn any_in(
-        &self,
-        x: f64,
-        reach: f64,
-        y_lo: f64,
-        y_hi: f64,
-        mut f: impl FnMut(Entry) -> bool,
-    ) -> bool {
-        if self.top_row < 0 || y_hi < 0.0 {
-            return false;
-        }
-        let r0 = self.row(y_lo);
-        let r1 = self.row(y_hi).min(self.top_row);
-        let c0 = ((x - reach) / self.cw).floor() as i64;
-        let c1 = ((x + reach) / self.cw).floor() as i64;
-        for kc in c0..=c1 {
-            let col = kc.rem_euclid(self.ncols);
-            let shift = kc.div_euclid(self.ncols) as f64 * self.width;
-            for row in r0..=r1 {
-                for e in &self.cells[self.index(row, col)] {
-                    let mut e = *e;
-                    e.disc.x += shift;
-                    if f(e) {
-                        return true;
-                    }
-                }
-            }
-        }
-        false
+    /// Call `f` for every image of every disc whose centre lies within `extra` plus its own
+    /// radius of the rectangle `x × y` (and possibly a little beyond: callers test exact
+    /// distances), until `f` returns `true`; returns whether it did.
+    pub fn any_rect(&self, x: [f64; 2], y: [f64; 2], extra: f64, mut f: impl FnMut(Entry) -> bool) -> bool {
+        self.levels.iter().any(|l| l.any_rect(x, y, extra, &mut f))
     }
 
-    /// [`Grid::any_in`] visiting every disc.
-    pub fn for_each_in(&self, x: f64, reach: f64, y_lo: f64, y_hi: f64, mut f: impl FnMut(Entry)) {
-        self.any_in(x, reach, y_lo, y_hi, |e| {
+    /// [`Grid::any_rect`] visiting every disc.
+    pub fn for_each_rect(&self, x: [f64; 2], y: [f64; 2], extra: f64, mut f: impl FnMut(Entry)) {
+        self.any_rect(x, y, extra, |e| {
             f(e);
             false
         });
     }
 
-    /// [`Grid::for_each_in`] over the square of half-side `reach` around `(x, y)`.
-    pub fn for_each_near(&self, x: f64, y: f64, reach: f64, f: impl FnMut(Entry)) {
-        self.for_each_in(x, reach, y - reach, y + reach, f)
+    /// [`Grid::for_each_rect`] around the point `(x, y)`.
+    pub fn for_each_near(&self, x: f64, y: f64, extra: f64, f: impl FnMut(Entry)) {
+        self.for_each_rect([x, x], [y, y], extra, f)
     }
 
-    /// Call `f` once for every disc (canonical x in `[0, L)`) whose centre lies in a row
-    /// overlapping `[y_lo, y_hi]`.
-    pub fn for_each_in_rows(&self, y_lo: f64, y_hi: f64, mut f: impl FnMut(Entry)) {
-        if self.top_row < 0 || y_hi < 0.0 {
-            return;
-        }
-        let r1 = self.row(y_hi).min(self.top_row);
-        for row in self.row(y_lo)..=r1 {
-            for col in 0..self.ncols {
-                self.cells[self.index(row, col)].iter().for_each(|e| f(*e));
+    /// [`Grid::any_rect`] around the point `(x, y)`.
+    pub fn any_near(&self, x: f64, y: f64, extra: f64, f: impl FnMut(Entry) -> bool) -> bool {
+        self.any_rect([x, x], [y, y], extra, f)
+    }
+
+    /// Call `f` once for every disc (canonical x in `[0, L)`) whose centre lies within `extra`
+    /// plus its radius of the band `y0 ≤ y ≤ y1`.
+    pub fn for_each_in_band(&self, y0: f64, y1: f64, extra: f64, mut f: impl FnMut(Entry)) {
+        for l in &self.levels {
+            if l.top_row < 0 {
+                continue;
+            }
+            let m = extra + l.r_max;
+            for row in l.row(y0 - m)..=l.row(y1 + m).min(l.top_row) {
+                l.scan(row, 0, l.ncols - 1, &mut |e| {
+                    f(e);
+                    false
+                });
             }
         }
     }
 
-    /// Visit rows from the one holding height `y_hi` down to the floor, over the columns
-    /// covering `[x − reach, x + reach]`: `f(None, row_top)` at the start of each row (return
-    /// `true` to stop), then `f(Some(image), row_top)` for each disc of that row.
-    pub fn scan_down(&self, x: f64, reach: f64, y_hi: f64, mut f: impl FnMut(Option<Entry>, f64) -> bool) {
-        if self.top_row < 0 {
-            return;
-        }
-        let c0 = ((x - reach) / self.cw).floor() as i64;
-        let c1 = ((x + reach) / self.cw).floor() as i64;
-        for row in (0..=self.row(y_hi).min(self.top_row)).rev() {
-            let row_top = (row + 1) as f64 * self.cw;
-            if f(None, row_top) {
-                return;
+    /// Visit, level by level, rows from the one holding height `y_hi` down to the floor over
+    /// the columns within `extra` plus the level's largest radius of `x`: `f(None, bound)` at the
+    /// start of each row, where `bound` is the highest any disc top of that row can reach
+    /// (return `true` to stop that level), then `f(Some(image), bound)` for each disc of it.
+    pub fn scan_down(&self, x: f64, extra: f64, y_hi: f64, mut f: impl FnMut(Option<Entry>, f64) -> bool) {
+        for l in &self.levels {
+            if l.top_row < 0 {
+                continue;
             }
-            for kc in c0..=c1 {
-                let col = kc.rem_euclid(self.ncols);
-                let shift = kc.div_euclid(self.ncols) as f64 * self.width;
-                for e in &self.cells[self.index(row, col)] {
-                    let mut e = *e;
-                    e.disc.x += shift;
-                    f(Some(e), row_top);
+            let m = extra + l.r_max;
+            let c0 = ((x - m) / l.cw).floor() as i64;
+            let c1 = ((x + m) / l.cw).floor() as i64;
+            for row in (0..=l.row(y_hi + m).min(l.top_row)).rev() {
+                let bound = (row + 1) as f64 * l.cw + l.r_max;
+                if f(None, bound) {
+                    break;
                 }
+                l.scan(row, c0, c1, &mut |e| {
+                    f(Some(e), bound);
+                    false
+                });
             }
         }
-    }
-
-    /// [`Grid::any_in`] over every row from height `y_lo` up.
-    pub fn any_above(&self, x: f64, reach: f64, y_lo: f64, f: impl FnMut(Entry) -> bool) -> bool {
-        self.any_in(x, reach, y_lo, self.top(), f)
     }
 }
 
@@ -196,11 +247,15 @@ mod tests {
 
     #[test]
     fn images_across_the_periodic_edge() {
-        let mut g = Grid::new(10.0, 1.0);
+        let mut g = Grid::new(10.0, 0.5, 0.5);
         g.insert(0, Disc { x: 0.2, y: 0.5, r: 0.5 });
         g.insert(1, Disc { x: 9.9, y: 0.5, r: 0.5 });
         let mut seen = Vec::new();
-        g.for_each_near(10.0, 0.5, 0.5, |e| seen.push((e.id, e.disc.x)));
+        g.for_each_near(10.0, 0.5, 0.0, |e| {
+            if (e.disc.x - 10.0).abs() <= 0.5 {
+                seen.push((e.id, e.disc.x));
+            }
+        });
         seen.sort_by(|a, b| a.0.cmp(&b.0));
         assert_eq!(seen, vec![(0, 10.2), (1, 9.9)]);
         assert!(g.remove(1, Disc { x: 9.9, y: 0.5, r: 0.5 }));
@@ -209,11 +264,25 @@ mod tests {
 
     #[test]
     fn narrow_box_reports_every_image() {
-        let mut g = Grid::new(2.0, 1.0);
+        let mut g = Grid::new(2.0, 0.5, 0.5);
         g.insert(0, Disc { x: 0.5, y: 0.5, r: 0.5 });
         let mut xs = Vec::new();
-        g.for_each_near(1.0, 0.5, 2.4, |e| xs.push(e.disc.x));
+        g.for_each_near(1.0, 0.5, 1.9, |e| xs.push(e.disc.x));
         xs.sort_by(f64::total_cmp);
         assert_eq!(xs, vec![-1.5, 0.5, 2.5]);
+    }
+
+    #[test]
+    fn small_and_large_discs_live_on_their_levels() {
+        let mut g = Grid::new(100.0, 0.01, 0.5);
+        g.insert(0, Disc { x: 50.0, y: 0.5, r: 0.5 });
+        g.insert(1, Disc { x: 50.6, y: 0.02, r: 0.02 });
+        g.insert(2, Disc { x: 53.0, y: 0.02, r: 0.02 });
+        let mut near = Vec::new();
+        g.for_each_near(50.6, 0.02, 0.05, |e| near.push(e.id));
+        near.sort_unstable();
+        assert!(near.contains(&0) && near.contains(&1) && !near.contains(&2));
+        assert!(g.remove(2, Disc { x: 53.0, y: 0.02, r: 0.02 }));
+        assert!(!g.remove(2, Disc { x: 53.0, y: 0.02, r: 0.02 }));
     }
 }

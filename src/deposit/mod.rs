@@ -114,8 +114,12 @@ pub fn check_width(width: f64) -> Result<f64, ParamError> {
 impl Deposition {
     /// Validate `spec`, draw the diameters and set up an empty bed.
     pub fn new(spec: &PackSpec) -> Result<Self, DepositError> {
+        Self::from_psd(spec, &Psd::new(spec.psd)?)
+    }
+
+    /// [`Deposition::new`] with the distribution already built from `spec.psd`.
+    pub fn from_psd(spec: &PackSpec, psd: &Psd) -> Result<Self, DepositError> {
         check_width(spec.width)?;
-        let psd = Psd::new(spec.psd)?;
         let mut rng = rng::from_seed(spec.seed);
         let diameters = psd.sample(&mut rng);
         Ok(Self::with_diameters(
@@ -132,7 +136,11 @@ impl Deposition {
         let r_max = 0.5 * diameters.iter().copied().fold(0.0, f64::max);
         let r_min = 0.5 * diameters.iter().copied().fold(f64::INFINITY, f64::min);
         let engine = match protocol {
-            Protocol::Random => Engine::Random(RandomFall::new(width, r_max.max(f64::MIN_POSITIVE))),
+            Protocol::Random => Engine::Random(RandomFall::new(
+                width,
+                r_min.min(r_max).max(f64::MIN_POSITIVE),
+                r_max.max(f64::MIN_POSITIVE),
+            )),
             Protocol::Potential => Engine::Potential(Box::new(Potential::new(
                 width,
                 r_min.min(r_max).max(f64::MIN_POSITIVE),

@@ -25,12 +25,14 @@ use super::walk::{Reach, Start, Walker};
 use crate::geometry::{Disc, Support};
 use crate::rng::{self, PackRng};
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+use std::collections::{BTreeMap, BinaryHeap};
 
 /// Ratio between the largest and the smallest radius of one search bin.
 const BIN_RATIO: f64 = 1.15;
 /// Most search bins.
 const MAX_BINS: usize = 64;
+/// Dead floor stretches looked at (leftwards) for one floor point.
+const DEAD_SCAN: usize = 8;
 /// Placements between two purges of dead heap entries.
 const PURGE_EVERY: usize = 4096;
 
@@ -88,6 +90,7 @@ pub struct Potential {
     in_front: Vec<bool>,
     front: Grid,
     floor_open: bool,
+    dead_floor: BTreeMap<u64, (f64, f64)>,
     bins: Vec<Bin>,
     pairs: Vec<Pair>,
     free_slots: Vec<u32>,
@@ -127,8 +130,9 @@ impl Potential {
             tol: 1e-9 * 2.0 * r_min,
             discs: Vec::new(),
             in_front: Vec::new(),
-            front: Grid::new(width, 2.0 * r_max),
+            front: Grid::new(width, r_min, r_max),
             floor_open: true,
+            dead_floor: BTreeMap::new(),
             bins,
             pairs: Vec::new(),
             free_slots: Vec::new(),
@@ -162,23 +166,50 @@ impl Potential {
         Some(placed)
     }
 
+    /// Whether the floor point `x` (in `[0, L)`) is known unreachable at radius `r`: it lies in
+    /// a stretch found unreachable at a radius ≤ r (unreachable stays unreachable for larger
+    /// discs and for ever, as obstacles only accumulate).
+    fn floor_dead(&self, x: f64, r: f64) -> bool {
+        [x, x + self.width].iter().any(|&x| {
+            self.dead_floor
+                .range(..=key_bits(x))
+                .rev()
+                .take(DEAD_SCAN)
+                .any(|(_, &(hi, r_dead))| x < hi && r_dead <= r)
+        })
+    }
+
     /// Free floor stretches `(from, to)` at radius `r` that are reachable, canonical pieces.
-    fn floor_pieces(&self, r: f64) -> Vec<(f64, f64)> {
+    fn floor_pieces(&mut self, r: f64) -> Vec<(f64, f64)> {
         let mut covered = Vec::new();
         self.front
-            .for_each_in_rows(0.0, 2.0 * r + self.r_max, |e| {
+            .for_each_in_band(0.0, r, r, |e| {
                 if let Some(w) = circle::floor_exclusion(e.disc, r) {
                     covered.push((e.disc.x - w, 2.0 * w));
                 }
             });
         let walker = Walker::new(&self.front, self.width, r, self.r_max);
         let mut visited = Vec::new();
+        let mut dead = Vec::new();
         let gaps: Vec<(f64, f64)> = floor::circle_gaps(&mut covered, self.width)
             .into_iter()
             .filter(|&(a, b)| {
-                b > a && (self.front.is_empty() || walker.walk(Start::Floor { x: a }, &mut visited) == Reach::Outer)
+                if b <= a || self.floor_dead((0.5 * (a + b)).rem_euclid(self.width), r) {
+                    return false;
+                }
+                let open = self.front.is_empty()
+                    || walker.floor_stretch_open(a, b)
+                    || walker.walk(Start::Floor { x: a }, &mut visited) == Reach::Outer;
+                if !open {
+                    dead.push((a, b));
+                }
+                open
             })
             .collect();
+        for (a, b) in dead {
+            let e = self.dead_floor.entry(key_bits(a)).or_insert((b, r));
+            *e = (e.0.max(b), e.1.min(r));
+        }
         floor::canonical_pieces(&gaps, self.width)
     }
 
@@ -229,7 +260,7 @@ impl Potential {
         let (ja, kb) = (p.j, p.k);
         let mut blocker: Option<Entry> = None;
         self.front
-            .any_in(site[0], r + self.r_max, site[1] - r - self.r_max, site[1] + r + self.r_max, |e| {
+            .any_near(site[0], site[1], r, |e| {
                 let big = e.disc.r + rr - tol;
                 let (dx, dy) = (e.disc.x - site[0], e.disc.y - site[1]);
                 let is_support = (e.id == ja && (e.disc.x - da.x).abs() < 1e-9)
@@ -340,9 +371,8 @@ impl Potential {
         self.discs.push(disc);
         self.in_front.push(true);
         self.front.insert(n, disc);
-        let reach = disc.r + 3.0 * self.r_max;
         let mut partners = Vec::new();
-        self.front.for_each_near(disc.x, disc.y, reach, |e| {
+        self.front.for_each_near(disc.x, disc.y, disc.r + 2.0 * self.r_max, |e| {
             let shift = ((e.disc.x - self.discs[e.id as usize].x) / self.width).round() as i8;
             let d = (e.disc.x - disc.x).hypot(e.disc.y - disc.y);
             if d < disc.r + e.disc.r + 2.0 * self.r_max && !(e.id == n && shift <= 0) {
@@ -415,15 +445,16 @@ impl Potential {
         }
     }
 
-    /// Whether disc `m` (image `disc`) no longer borders the unbounded face at radius r_min.
-    /// The ids on the walks that closed are appended to `pockets`.
-    fn is_buried(&self, m: u32, pockets: &mut Vec<u32>) -> bool {
+    /// Whether disc `m` no longer borders the unbounded face at radius r_min. `known` holds
+    /// points `(disc, angle)` of dilated circles already found on bounded faces (arcs holding
+    /// one are not walked again); the points of this check's walks that closed are added.
+    fn is_buried(&self, m: u32, known: &mut Vec<(u32, f64)>) -> bool {
         let r = self.r_min;
         let disc = self.discs[m as usize];
         let big = disc.r + r;
         let c = [disc.x, disc.y];
         let mut covered = Vec::new();
-        self.front.for_each_near(disc.x, disc.y, big + self.r_max + r, |e| {
+        self.front.for_each_near(disc.x, disc.y, big + r, |e| {
             if e.id == m && (e.disc.x - disc.x).abs() < 1e-9 {
                 return;
             }
@@ -441,18 +472,30 @@ impl Potential {
         ) {
             covered.push((a, b + std::f64::consts::TAU - a));
         }
-        let arcs = floor::arc_gaps(&mut covered);
+        let mut arcs = floor::arc_gaps(&mut covered);
         let walker = Walker::new(&self.front, self.width, r, self.r_max);
+        let top_free = arcs
+            .iter()
+            .any(|&(u, v)| (TOP - u).rem_euclid(std::f64::consts::TAU) < v - u)
+            && walker.free_up(circle::at(c, big, TOP), Some((m, disc)));
+        if top_free {
+            return false;
+        }
+        // Upper arcs first: they are the likely ones to face the open top, and a walk from an
+        // arc under the bed may go once around a tunnel before it can say so.
+        arcs.sort_by(|a, b| (0.5 * (b.0 + b.1)).sin().total_cmp(&(0.5 * (a.0 + a.1)).sin()));
         for (u, v) in arcs {
-            let top_in = (TOP - u).rem_euclid(std::f64::consts::TAU) < v - u;
-            if top_in && walker.free_up(circle::at(c, big, TOP), Some((m, disc))) {
-                return false;
+            let seen = known
+                .iter()
+                .any(|&(id, th)| id == m && (th - u).rem_euclid(std::f64::consts::TAU) < v - u);
+            if seen {
+                continue;
             }
             let mut visited = Vec::new();
             let theta = 0.5 * (u + v);
             match walker.walk(Start::Circle { id: m, disc, theta }, &mut visited) {
                 Reach::Outer => return false,
-                Reach::Pocket | Reach::Tunnel => pockets.extend(visited),
+                Reach::Pocket | Reach::Tunnel => known.extend(visited),
             }
         }
         true
@@ -463,7 +506,7 @@ impl Potential {
         let d = self.discs[n as usize];
         let r = self.r_min;
         let mut queue = vec![n];
-        self.front.for_each_near(d.x, d.y, d.r + self.r_max + 2.0 * r, |e| {
+        self.front.for_each_near(d.x, d.y, d.r + 2.0 * r, |e| {
             let dist = (e.disc.x - d.x).hypot(e.disc.y - d.y);
             if e.id != n && dist < d.r + e.disc.r + 2.0 * r {
                 queue.push(e.id);
@@ -471,22 +514,22 @@ impl Potential {
         });
         queue.sort_unstable();
         queue.dedup();
-        let mut checked: Vec<u32> = Vec::new();
+        let mut known = Vec::new();
         let mut i = 0;
-        while i < queue.len() && checked.len() < 256 {
+        while i < queue.len() && i < 256 {
             let m = queue[i];
             i += 1;
-            if checked.contains(&m) || !self.in_front[m as usize] {
+            if !self.in_front[m as usize] {
                 continue;
             }
-            checked.push(m);
-            let mut pockets = Vec::new();
-            if self.is_buried(m, &mut pockets) {
+            let before = known.len();
+            if self.is_buried(m, &mut known) {
                 self.in_front[m as usize] = false;
                 let disc = self.discs[m as usize];
                 self.front.remove(m, disc);
             }
-            for p in pockets {
+            for k in before..known.len() {
+                let p = known[k].0;
                 if !queue.contains(&p) {
                     queue.push(p);
                 }

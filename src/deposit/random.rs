@@ -12,7 +12,10 @@ use super::grid::{Entry, Grid};
 use super::potential::Placement;
 use crate::geometry::{Disc, PeriodicBox, Support};
 use crate::rng::{self, PackRng};
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
+
+/// Angles closer than this (radians) are the same contact.
+const ANGLE_EPS: f64 = 1e-9;
 
 /// Most fall/roll steps for one disc before it is left where it is.
 const MAX_STEPS: usize = 10_000;
@@ -21,7 +24,6 @@ const MAX_STEPS: usize = 10_000;
 #[derive(Debug)]
 pub struct RandomFall {
     bx: PeriodicBox,
-    r_max: f64,
     grid: Grid,
     wedged: u64,
 }
@@ -37,12 +39,11 @@ fn same(a: &Entry, b: &Entry) -> bool {
 }
 
 impl RandomFall {
-    /// An empty bed of width `width` for discs of radius at most `r_max`.
-    pub fn new(width: f64, r_max: f64) -> Self {
+    /// An empty bed of width `width` for discs with radii in `[r_min, r_max]`.
+    pub fn new(width: f64, r_min: f64, r_max: f64) -> Self {
         Self {
             bx: PeriodicBox::new(width),
-            r_max,
-            grid: Grid::new(width, 2.0 * r_max),
+            grid: Grid::new(width, r_min, r_max),
             wedged: 0,
         }
     }
@@ -62,12 +63,11 @@ impl RandomFall {
 
     /// First contact of a disc of radius `r` falling at `x` from height `from_y`.
     fn fall(&self, x: f64, from_y: f64, skip: Option<Entry>, r: f64) -> Option<(Entry, f64)> {
-        let reach = r + self.r_max;
         let mut best: Option<(Entry, f64)> = None;
         let limit = from_y + 1e-12 * (1.0 + from_y.abs().min(1e300));
-        self.grid.scan_down(x, reach, from_y.min(self.grid.top()) + reach, |e, row_top| {
+        self.grid.scan_down(x, r, from_y.min(self.grid.top()), |e, bound| {
             let Some(e) = e else {
-                return best.is_some_and(|(_, y)| row_top + reach < y);
+                return best.is_some_and(|(_, y)| bound + r < y);
             };
             if skip.is_some_and(|s| same(&s, &e)) {
                 return false;
@@ -153,13 +153,16 @@ impl RandomFall {
         };
         let mut best = circle::sweep(theta, equator, turn);
         let mut hit: Option<Option<Entry>> = None;
-        self.grid.for_each_near(c[0], c[1], big + r + self.r_max, |e| {
+        self.grid.for_each_near(c[0], c[1], big + r, |e| {
             if same(&e, &on) {
                 return;
             }
             if let Some(a) = circle::entry_angle(c, big, [e.disc.x, e.disc.y], e.disc.r + r, turn) {
+                // An entry just behind the start is one the disc already touches (exact contacts
+                // of equal discs land on such ties): it blocks the roll at once.
                 let d = circle::sweep(theta, a, turn);
-                if d < best {
+                let d = if d > TAU - ANGLE_EPS { 0.0 } else { d };
+                if d <= best {
                     best = d;
                     hit = Some(Some(e));
                 }
@@ -187,47 +190,72 @@ impl RandomFall {
                 [q[0], r],
                 [Some(Support::Disc(on.id)), Some(Support::Floor)],
             )),
-            Some(Some(k)) => {
-                let supports = [Some(Support::Disc(on.id)), Some(Support::Disc(k.id))];
-                if circle::is_stable(q, on.disc, k.disc) {
-                    return Err((q, supports));
+            Some(Some(k)) => self.settle(q, on, k, r, rng),
+        }
+    }
+
+    /// The disc touches `on` and `k` at `q` (and possibly more discs there): rest on a stable
+    /// pair of its contacts, or pivot by the SPEC's rule and keep rolling.
+    fn settle(
+        &mut self,
+        q: [f64; 2],
+        on: Entry,
+        k: Entry,
+        r: f64,
+        rng: &mut PackRng,
+    ) -> Result<Motion, ([f64; 2], [Option<Support>; 2])> {
+        let mut touching = vec![on, k];
+        self.grid.for_each_near(q[0], q[1], r, |e| {
+            let big = e.disc.r + r;
+            let gap = (e.disc.x - q[0]).hypot(e.disc.y - q[1]) - big;
+            if gap.abs() <= 1e-9 * big && !touching.iter().any(|t| same(t, &e)) {
+                touching.push(e);
+            }
+        });
+        touching[2..].sort_by_key(|e| e.id);
+        let support = |e: &Entry| Some(Support::Disc(e.id));
+        for (i, a) in touching.iter().enumerate() {
+            for b in &touching[i + 1..] {
+                if circle::is_stable(q, a.disc, b.disc) {
+                    return Err((q, [support(a), support(b)]));
                 }
-                let below = |s: &Entry| {
-                    let cp = circle::contact_point(q, s.disc);
-                    (cp[1] < q[1]).then(|| (cp[0] - q[0]).abs())
-                };
-                let pivot = match (below(&on), below(&k)) {
-                    (Some(a), Some(b)) if b < a => k,
-                    (Some(_), _) => on,
-                    (None, Some(_)) => k,
-                    (None, None) => {
-                        return Ok(Motion::Fall {
-                            x: q[0],
-                            from_y: q[1],
-                            skip: Some(on),
-                        })
-                    }
-                };
-                let other = if same(&pivot, &on) { k } else { on };
-                let turn = Self::side(q[0], pivot.disc.x, rng);
-                let pc = [pivot.disc.x, pivot.disc.y];
-                let pbig = pivot.disc.r + r;
-                let theta = (q[1] - pc[1]).atan2(q[0] - pc[0]);
-                let into_other = circle::entry_angle(pc, pbig, [other.disc.x, other.disc.y], other.disc.r + r, turn)
-                    .is_some_and(|a| {
-                        let d = circle::sweep(theta, a, turn);
-                        d < 1e-9 || d > 2.0 * PI - 1e-9
-                    });
-                if into_other {
-                    self.wedged += 1;
-                    return Err((q, supports));
-                }
-                Ok(Motion::Roll {
-                    on: pivot,
-                    theta,
-                    turn,
-                })
             }
         }
+        let below = |s: &Entry| {
+            let cp = circle::contact_point(q, s.disc);
+            (cp[1] < q[1]).then(|| (cp[0] - q[0]).abs())
+        };
+        let pivot = touching
+            .iter()
+            .filter_map(|e| below(e).map(|d| (d, *e)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        let Some((_, pivot)) = pivot else {
+            return Ok(Motion::Fall {
+                x: q[0],
+                from_y: q[1],
+                skip: Some(on),
+            });
+        };
+        let turn = Self::side(q[0], pivot.disc.x, rng);
+        let pc = [pivot.disc.x, pivot.disc.y];
+        let pbig = pivot.disc.r + r;
+        let theta = (q[1] - pc[1]).atan2(q[0] - pc[0]);
+        let blocker = touching.iter().find(|o| {
+            !same(o, &pivot)
+                && circle::entry_angle(pc, pbig, [o.disc.x, o.disc.y], o.disc.r + r, turn)
+                    .is_some_and(|a| {
+                        let d = circle::sweep(theta, a, turn);
+                        d < ANGLE_EPS || d > TAU - ANGLE_EPS
+                    })
+        });
+        if let Some(o) = blocker {
+            self.wedged += 1;
+            return Err((q, [support(&pivot), support(o)]));
+        }
+        Ok(Motion::Roll {
+            on: pivot,
+            theta,
+            turn,
+        })
     }
 }

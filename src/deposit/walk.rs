@@ -78,7 +78,7 @@ impl<'a> Walker<'a> {
     /// disc `own` at image `own_disc`, on which `p` lies).
     pub fn free_up(&self, p: [f64; 2], own: Option<(u32, Disc)>) -> bool {
         let r = self.r;
-        !self.grid.any_above(p[0], self.reach, p[1] - self.reach, |e| {
+        !self.grid.any_rect([p[0], p[0]], [p[1], self.grid.top()], r, |e| {
             if let Some((id, d)) = own {
                 if same(&e, id, &d) {
                     return false;
@@ -91,12 +91,11 @@ impl<'a> Walker<'a> {
     }
 
     /// Whether some abscissa of `[xa, xb]` on the floor line has a free upward ray.
-    fn floor_stretch_open(&self, xa: f64, xb: f64) -> bool {
+    pub fn floor_stretch_open(&self, xa: f64, xb: f64) -> bool {
         let r = self.r;
         let mut shadows = Vec::new();
-        let half = 0.5 * (xb - xa);
         self.grid
-            .for_each_in(xa + half, half + self.reach, 0.0, self.grid.top(), |e| {
+            .for_each_rect([xa, xb], [0.0, self.grid.top()], r, |e| {
                 let big = e.disc.r + r;
                 if e.disc.x + big > xa && e.disc.x - big < xb {
                     shadows.push((e.disc.x - big, e.disc.x + big));
@@ -117,13 +116,15 @@ impl<'a> Walker<'a> {
     }
 
     /// The first obstacle whose dilated circle crosses the floor line at an abscissa `> x`:
-    /// the obstacle and that abscissa.
+    /// the obstacle and that abscissa. Searched in windows of growing width from `x`.
     fn next_on_floor(&self, x: f64) -> Option<(Entry, f64)> {
         let r = self.r;
-        let span = self.width + 2.0 * self.reach;
+        let step = 2.0 * self.reach;
         let mut best: Option<(Entry, f64)> = None;
-        self.grid
-            .for_each_in(x + 0.5 * span, 0.5 * span, 0.0, 2.0 * self.reach, |e| {
+        let mut from = x;
+        while from < x + self.width + step {
+            let to = from + step;
+            self.grid.for_each_rect([from, to], [0.0, r], r, |e| {
                 if let Some(w) = circle::floor_exclusion(e.disc, r) {
                     let xl = e.disc.x - w;
                     if xl > x && best.is_none_or(|(_, b)| xl < b) {
@@ -131,11 +132,17 @@ impl<'a> Walker<'a> {
                     }
                 }
             });
+            if best.is_some_and(|(_, b)| b <= to) {
+                break;
+            }
+            from = to;
+        }
         best
     }
 
-    /// Walk the boundary from `start`; the ids of the circles passed are appended to `visited`.
-    pub fn walk(&self, start: Start, visited: &mut Vec<u32>) -> Reach {
+    /// Walk the boundary from `start`; each circle passed is appended to `visited` as its id
+    /// and the angle of the middle of the stretch walked on it.
+    pub fn walk(&self, start: Start, visited: &mut Vec<(u32, f64)>) -> Reach {
         let r = self.r;
         let limit = 4 * self.grid.len() + 64;
         let x0 = match start {
@@ -146,12 +153,11 @@ impl<'a> Walker<'a> {
         for step in 0..limit {
             match pos {
                 Start::Circle { id, disc, theta } => {
-                    visited.push(id);
                     let c = [disc.x, disc.y];
                     let big = disc.r + r;
                     let mut best = f64::INFINITY;
                     let mut next: Option<(Option<Entry>, f64)> = None;
-                    self.grid.for_each_near(c[0], c[1], big + self.reach, |e| {
+                    self.grid.for_each_near(c[0], c[1], big + r, |e| {
                         if same(&e, id, &disc) {
                             return;
                         }
@@ -172,6 +178,7 @@ impl<'a> Walker<'a> {
                             next = Some((None, a));
                         }
                     }
+                    visited.push((id, theta - 0.5 * best.min(std::f64::consts::TAU)));
                     let to_top = circle::sweep(theta, TOP, Turn::Clockwise);
                     let to_start = match start {
                         Start::Circle {
@@ -179,7 +186,13 @@ impl<'a> Walker<'a> {
                             disc: sd,
                             theta: st,
                         } if step > 0 && sid == id && (sd.x - disc.x).abs() < 1e-9 => {
-                            circle::sweep(theta, st, Turn::Clockwise)
+                            // Arriving a rounding error past the start is arriving at it.
+                            let d = circle::sweep(theta, st, Turn::Clockwise);
+                            if d > std::f64::consts::TAU - 1e-9 {
+                                0.0
+                            } else {
+                                d
+                            }
                         }
                         _ => f64::INFINITY,
                     };
@@ -208,7 +221,8 @@ impl<'a> Walker<'a> {
                 Start::Floor { x } => {
                     let next = self.next_on_floor(x);
                     let xb = next.map_or(x + self.width, |(_, xl)| xl);
-                    if matches!(start, Start::Floor { .. }) && step > 0 && x <= x0 && x0 <= xb {
+                    let slack = 1e-9 * self.width;
+                    if matches!(start, Start::Floor { .. }) && step > 0 && x <= x0 + slack && x0 <= xb {
                         return Reach::Pocket;
                     }
                     if self.floor_stretch_open(x, xb) {
@@ -234,5 +248,51 @@ impl<'a> Walker<'a> {
             }
         }
         Reach::Tunnel
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(discs: &[Disc], width: f64) -> Grid {
+        let mut g = Grid::new(width, 0.005, 0.5);
+        for (i, d) in discs.iter().enumerate() {
+            g.insert(i as u32, *d);
+        }
+        g
+    }
+
+    #[test]
+    fn open_floor_and_exposed_tops_are_outer() {
+        let discs = [
+            Disc { x: 50.0, y: 0.5, r: 0.5 },
+            Disc { x: 50.9, y: 0.02, r: 0.02 },
+        ];
+        let g = grid(&discs, 100.0);
+        let w = Walker::new(&g, 100.0, 0.01, 0.5);
+        assert_eq!(w.walk(Start::Floor { x: 10.0 }, &mut Vec::new()), Reach::Outer);
+        let theta = std::f64::consts::PI * 0.75;
+        let start = Start::Circle { id: 0, disc: discs[0], theta };
+        assert_eq!(w.walk(start, &mut Vec::new()), Reach::Outer);
+        assert!(w.free_up([50.0, 1.01], Some((0, discs[0]))));
+        assert!(!w.free_up([50.0, 0.2], None));
+    }
+
+    /// A floor pocket closed by a small disc against the bulge of a large one (seen in a
+    /// s = 0.97 bed): the walk must come back to its start and say so in a few steps.
+    #[test]
+    fn floor_pocket_is_closed_quickly() {
+        let discs = [
+            Disc { x: 6.877726307954101, y: 0.00962642096410215, r: 0.00962642096410215 },
+            Disc { x: 6.955662642933457, y: 0.05069299036429161, r: 0.05069299036429161 },
+        ];
+        let r = 0.014274235145575392;
+        let g = grid(&discs, 100.0);
+        let w = Walker::new(&g, 100.0, r, 0.5);
+        let x0 = discs[0].x + circle::floor_exclusion(discs[0], r).unwrap();
+        let mut visited = Vec::new();
+        assert_eq!(w.walk(Start::Floor { x: x0 }, &mut visited), Reach::Pocket);
+        assert!(visited.len() <= 4, "{visited:?}");
     }
 }

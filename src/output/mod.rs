@@ -4,6 +4,7 @@
 pub mod atomic;
 pub mod domain_plot;
 mod fonts;
+pub mod pack;
 pub mod particles_csv;
 pub mod snapshot;
 
