@@ -7,6 +7,7 @@
 
 pub mod analysis;
 pub mod cli;
+pub mod config;
 pub mod deposit;
 pub mod geometry;
 pub mod msgs;

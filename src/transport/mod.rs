@@ -12,6 +12,9 @@
 //! [`Topic::ros_name`]); zenoh keys are the same names without the leading slash
 //! ([`Topic::key`]). Every CDR payload is the same bytes on every middleware.
 
+#[cfg(feature = "zenoh")]
+pub mod zenoh;
+
 use std::cell::OnceCell;
 
 use crate::geometry::Particle;
