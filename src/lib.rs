@@ -11,6 +11,7 @@ pub mod config;
 pub mod deposit;
 pub mod geometry;
 pub mod msgs;
+pub mod node;
 pub mod output;
 pub mod psd;
 #[cfg(feature = "mcap")]

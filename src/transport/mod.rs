@@ -237,7 +237,8 @@ pub fn deliver(tx: &InboundTx, inbound: Inbound) {
 
 /// Where the node's traffic goes: every middleware adapter and the recorder implement this.
 ///
-/// The node calls these methods from blocking threads (never from an async task), possibly
+/// The node calls these methods from blocking threads or inside `tokio::task::block_in_place`
+/// (never straight from an async task), possibly
 /// from several runs at once; a sink that needs exclusive access locks internally. A sink that
 /// blocks (e.g. congestion control) slows the deposition down instead of losing messages.
 pub trait Sink: Send + Sync {
