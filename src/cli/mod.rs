@@ -1,8 +1,19 @@
 //! The `polypack` command line: one subcommand per file of this folder.
 
+#[cfg(feature = "mcap")]
+pub mod bag;
 pub mod domain;
+#[cfg(feature = "zenoh")]
+pub mod echo;
+pub mod node;
 pub mod psd;
 pub mod psd_args;
+#[cfg(all(feature = "zenoh", feature = "mcap"))]
+pub mod replay;
+#[cfg(feature = "zenoh")]
+pub mod request;
+#[cfg(feature = "zenoh")]
+pub mod tool;
 
 use clap::{Parser, Subcommand};
 
@@ -22,6 +33,20 @@ pub enum Command {
     Psd(psd::Args),
     /// Map the accessible domain of shape parameters (a, b) (paper Fig. 6) to CSV, SVG, PNG.
     Domain(domain::Args),
+    /// Run the streaming node until SIGINT/SIGTERM (config: launch_configs/*.toml).
+    Node(node::Args),
+    /// Send a packing request to a running node, show progress, write what it streamed.
+    #[cfg(feature = "zenoh")]
+    Request(Box<request::Args>),
+    /// Print the decoded messages of one of the node's topics.
+    #[cfg(feature = "zenoh")]
+    Echo(echo::Args),
+    /// Inspect (`info`) or repair (`recover`) an MCAP recording.
+    #[cfg(feature = "mcap")]
+    Bag(bag::Args),
+    /// Republish a recording on zenoh with its recorded timing.
+    #[cfg(all(feature = "zenoh", feature = "mcap"))]
+    Replay(replay::Args),
 }
 
 /// Run the parsed command line; returns the process exit code.
@@ -29,6 +54,15 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Psd(args) => psd::run(args),
         Command::Domain(args) => domain::run(args),
+        Command::Node(args) => node::run(args),
+        #[cfg(feature = "zenoh")]
+        Command::Request(args) => request::run(*args),
+        #[cfg(feature = "zenoh")]
+        Command::Echo(args) => echo::run(args),
+        #[cfg(feature = "mcap")]
+        Command::Bag(args) => bag::run(args),
+        #[cfg(all(feature = "zenoh", feature = "mcap"))]
+        Command::Replay(args) => replay::run(args),
     }
 }
 
@@ -39,6 +73,9 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         c.downcast_ref::<crate::validate::ParamError>().is_some()
             || c.downcast_ref::<crate::psd::PsdError>().is_some()
             || c.downcast_ref::<clap::Error>().is_some()
+            || c.downcast_ref::<crate::config::ConfigError>().is_some()
+            || c.downcast_ref::<crate::node::NodeError>()
+                .is_some_and(|n| matches!(n, crate::node::NodeError::Config(_)))
     });
     if bad_input {
         2

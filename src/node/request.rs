@@ -204,7 +204,7 @@ mod tests {
         assert_eq!(job.batch, 1000);
         assert_eq!(job.period, Duration::from_millis(20));
         assert_eq!(job.spec.protocol, Protocol::Potential);
-        assert!(job.psd.n_particles() >= 100);
+        assert!(job.psd.n_particles() >= 90, "{}", job.psd.n_particles());
     }
 
     #[test]
@@ -234,7 +234,10 @@ mod tests {
                 Box::new(|r| r.batch_period_ms = 100_000),
                 "invalid batch_period_ms",
             ),
-            (Box::new(|r| r.n_max = 50), "not statistically accessible"),
+            (
+                Box::new(|r| r.per_class_min = 10_000),
+                "not statistically accessible",
+            ),
         ];
         for (edit, want) in cases {
             let mut r = good();

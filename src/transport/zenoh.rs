@@ -156,11 +156,15 @@ impl ZenohTransport {
         &self,
         key: &str,
         timeout: Duration,
-    ) -> Result<bool, zenoh::Error> {
-        let publisher = self.session.declare_publisher(key.to_owned()).await?;
+    ) -> Result<bool, TransportError> {
+        let publisher = self
+            .session
+            .declare_publisher(key.to_owned())
+            .await
+            .map_err(setup)?;
         let start = Instant::now();
         loop {
-            if publisher.matching_status().await?.matching() {
+            if publisher.matching_status().await.map_err(setup)?.matching() {
                 return Ok(true);
             }
             if start.elapsed() >= timeout {
