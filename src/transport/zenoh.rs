@@ -20,6 +20,9 @@ use crate::config::{ZenohConfig, ZenohMode};
 
 const NAME: &str = "zenoh";
 
+/// How long a tool's session tries to reach the node's endpoints before giving up, ms.
+pub const TOOL_CONNECT_TIMEOUT_MS: i64 = 10_000;
+
 fn setup(e: impl std::fmt::Display) -> TransportError {
     TransportError::Setup {
         middleware: NAME,
@@ -57,6 +60,13 @@ fn session_config(config: &ZenohConfig, role: Role) -> Result<zenoh::Config, Tra
                 .collect(),
         ),
     };
+    // A tool fails after 10 s when the node is unreachable; a node never waits for peers
+    // (it keeps retrying them in the background) but fails at once without its router.
+    let (timeout_ms, exit_on_failure) = match (role, config.mode) {
+        (Role::Tool, _) => (TOOL_CONNECT_TIMEOUT_MS, true),
+        (Role::Node, ZenohMode::Client) => (0, true),
+        (Role::Node, _) => (0, false),
+    };
     let json = |v: &[String]| serde_json::to_string(v).map_err(setup);
     let mut zc = zenoh::Config::default();
     for (key, value) in [
@@ -64,6 +74,8 @@ fn session_config(config: &ZenohConfig, role: Role) -> Result<zenoh::Config, Tra
         ("scouting/multicast/enabled", "false".to_owned()),
         ("listen/endpoints", json(&listen)?),
         ("connect/endpoints", json(&connect)?),
+        ("connect/timeout_ms", timeout_ms.to_string()),
+        ("connect/exit_on_failure", exit_on_failure.to_string()),
     ] {
         zc.insert_json5(key, &value).map_err(setup)?;
     }
