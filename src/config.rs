@@ -40,7 +40,7 @@ pub enum ConfigError {
 }
 
 /// The whole launch configuration.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NodeConfig {
     /// ROS 2 namespace of the topics (`""`: `/polypack/…`; `"lab"`: `/lab/polypack/…`):
@@ -152,23 +152,14 @@ impl Default for ZenohConfig {
     }
 }
 
-/// The ROS 2 transport (`ros2-client`).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+/// The ROS 2 transport (`ros2-client`); off by default.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Ros2Config {
     /// Publish and subscribe over ROS 2 (DDS).
     pub enabled: bool,
     /// DDS domain id, in `[0, 232]`.
     pub domain_id: u32,
-}
-
-impl Default for Ros2Config {
-    fn default() -> Self {
-        Self {
-            enabled: false,
-            domain_id: 0,
-        }
-    }
 }
 
 /// Largest DDS domain id (RTPS port arithmetic).
@@ -218,20 +209,6 @@ impl Default for RecordingConfig {
             max_file_bytes: 0,
             max_file_seconds: 0,
             flush_ms: 1000,
-        }
-    }
-}
-
-impl Default for NodeConfig {
-    fn default() -> Self {
-        Self {
-            namespace: String::new(),
-            limits: Limits::default(),
-            batching: Batching::default(),
-            zenoh: ZenohConfig::default(),
-            ros2: Ros2Config::default(),
-            iceoryx2: Iceoryx2Config::default(),
-            recording: RecordingConfig::default(),
         }
     }
 }

@@ -209,7 +209,8 @@ mod tests {
 
     #[test]
     fn bad_fields_are_named_like_the_cli() {
-        let cases: Vec<(Box<dyn Fn(&mut PackingRequest)>, &str)> = vec![
+        type Edit = Box<dyn Fn(&mut PackingRequest)>;
+        let cases: Vec<(Edit, &str)> = vec![
             (Box::new(|r| r.span = f64::NAN), "invalid span = NaN"),
             (Box::new(|r| r.span = 1.0), "invalid span = 1"),
             (Box::new(|r| r.a = -1.0), "invalid a = -1"),
