@@ -7,12 +7,15 @@
 
 pub mod analysis;
 pub mod cli;
+pub mod config;
 pub mod deposit;
 pub mod geometry;
 pub mod msgs;
+pub mod node;
 pub mod output;
 pub mod psd;
 #[cfg(feature = "mcap")]
 pub mod record;
 pub mod rng;
+pub mod transport;
 pub mod validate;
