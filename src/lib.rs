@@ -15,4 +15,5 @@ pub mod psd;
 #[cfg(feature = "mcap")]
 pub mod record;
 pub mod rng;
+pub mod transport;
 pub mod validate;
