@@ -147,10 +147,13 @@ fn requests_and_cancels_reach_the_inbound_channel_as_sent() {
     let transport = Ros2Transport::start(&cfg, tx).unwrap();
     assert_eq!(transport.peer().node_name(), "/polypack");
     let mut client = Ros2Peer::new(&cfg).unwrap();
-    let requests = client.publisher::<PackingRequest>(TOPIC_REQUEST, 16).unwrap();
+    let requests = client
+        .publisher::<PackingRequest>(TOPIC_REQUEST, 16)
+        .unwrap();
     let cancels = client.publisher::<Cancel>(TOPIC_CANCEL, 16).unwrap();
     wait_until("the node's subscriptions", Duration::from_secs(20), || {
-        client.subscription_count(TOPIC_REQUEST) >= 1 && client.subscription_count(TOPIC_CANCEL) >= 1
+        client.subscription_count(TOPIC_REQUEST) >= 1
+            && client.subscription_count(TOPIC_CANCEL) >= 1
     });
     // Matching follows discovery closely; give the reliable endpoints a moment to pair.
     std::thread::sleep(Duration::from_millis(300));
@@ -177,16 +180,29 @@ fn requests_and_cancels_reach_the_inbound_channel_as_sent() {
     cancels.publish(&cancel).unwrap();
     let mut got = Vec::new();
     while got.len() < 2 {
-        got.push(rx.recv_timeout(Duration::from_secs(10)).expect("inbound message"));
+        got.push(
+            rx.recv_timeout(Duration::from_secs(10))
+                .expect("inbound message"),
+        );
     }
     got.sort_by_key(|m| matches!(m, Inbound::Cancel(_)));
-    assert_eq!(got[0], Inbound::Request(req.encode()));
-    assert_eq!(got[1], Inbound::Cancel(cancel.encode()));
+    // RTPS pads a payload to a multiple of 4 bytes; the padding arrives too.
+    let (Inbound::Request(r), Inbound::Cancel(c)) = (&got[0], &got[1]) else {
+        panic!("expected one request and one cancel, got {got:?}");
+    };
+    assert!(r.starts_with(&req.encode()) && r.len() - req.encode().len() < 4);
+    assert!(c.starts_with(&cancel.encode()) && c.len() - cancel.encode().len() < 4);
+    assert_eq!(PackingRequest::decode(r).unwrap(), req);
+    assert_eq!(Cancel::decode(c).unwrap(), cancel);
 }
 
 #[test]
 fn every_batch_of_a_1e5_disc_run_reaches_another_process() {
-    let cfg = config(domain(1));
+    // A window far below the 100 batches: the publisher must wait for acknowledgements.
+    let cfg = Ros2Config {
+        max_in_flight: 4,
+        ..config(domain(1))
+    };
     let (tx, _rx) = mpsc::channel();
     let mut transport = Ros2Transport::start(&cfg, tx).unwrap();
     let child = Command::new(std::env::current_exe().unwrap())
@@ -220,10 +236,13 @@ fn every_batch_of_a_1e5_disc_run_reaches_another_process() {
     assert!(out.status.success(), "subscriber failed:\n{stdout}");
     let line = stdout
         .lines()
-        .find(|l| l.starts_with("RECEIVED"))
+        .find_map(|l| l.find("RECEIVED").map(|i| &l[i..]))
         .unwrap_or_else(|| panic!("no summary from the subscriber:\n{stdout}"));
     eprintln!("publish of {RUN_DISCS} discs took {publish_time:?}; subscriber: {line}");
-    assert!(line.starts_with(&format!("RECEIVED {} batches {RUN_DISCS} discs", RUN_DISCS / BATCH)));
+    assert!(line.starts_with(&format!(
+        "RECEIVED {} batches {RUN_DISCS} discs",
+        RUN_DISCS / BATCH
+    )));
 }
 
 /// The subscriber process of the test above; does nothing unless [`CHILD_DOMAIN`] is set.

@@ -91,11 +91,7 @@ impl Ros2Config {
     /// Checks every field; the error names it as `ros2.<field>`.
     pub fn validate(&self) -> Result<(), ParamError> {
         if self.domain_id > MAX_DOMAIN_ID {
-            return Err(ParamError::new(
-                "ros2.domain_id",
-                self.domain_id,
-                "0..=232",
-            ));
+            return Err(ParamError::new("ros2.domain_id", self.domain_id, "0..=232"));
         }
         if NodeName::new(&self.namespace, NODE_NAME).is_err() {
             return Err(ParamError::new(
@@ -271,9 +267,10 @@ impl Ros2Peer {
         topic: &'static str,
         limits: Option<i32>,
     ) -> Result<rustdds::Topic, Ros2Error> {
-        let name = Name::parse(topic).map_err(|e| setup(topic, e))?;
-        let dds_name = name.to_dds_name("rt", &NodeName::new(self.node.namespace(), NODE_NAME)
-            .map_err(|e| setup("node name", e))?, "");
+        // Absolute, so that the root namespace does not give `rt//polypack/…`.
+        let name = Name::parse(&self.topic_name(topic)).map_err(|e| setup(topic, e))?;
+        let node = NodeName::new(self.node.namespace(), NODE_NAME).map_err(|e| setup(topic, e))?;
+        let dds_name = name.to_dds_name("rt", &node, "");
         let mut qos = QosPolicies::from(&reliable_qos(self.write_timeout));
         if let Some(max_samples) = limits {
             qos = qos.modify_by(
@@ -424,10 +421,12 @@ impl<M: RosMessage> CdrSubscription<M> {
     pub fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<M>, Ros2Error> {
         match self.recv_raw_timeout(timeout)? {
             None => Ok(None),
-            Some(raw) => M::decode(&raw.0).map(Some).map_err(|source| Ros2Error::Decode {
-                topic: self.topic,
-                source,
-            }),
+            Some(raw) => M::decode(&raw.0)
+                .map(Some)
+                .map_err(|source| Ros2Error::Decode {
+                    topic: self.topic,
+                    source,
+                }),
         }
     }
 }
@@ -440,17 +439,20 @@ fn poll_interrupted_ok(r: io::Result<()>) -> io::Result<()> {
 }
 
 fn take_raw(sub: &Subscription<RawCdr>, topic: &'static str) -> Result<Option<RawCdr>, Ros2Error> {
-    sub.take().map(|m| m.map(|(raw, _info)| raw)).map_err(|e| Ros2Error::Io {
-        op: "take",
-        topic,
-        reason: e.to_string(),
-    })
+    sub.take()
+        .map(|m| m.map(|(raw, _info)| raw))
+        .map_err(|e| Ros2Error::Io {
+            op: "take",
+            topic,
+            reason: e.to_string(),
+        })
 }
 
 /// A request or cancel received by the node, as the CDR bytes that arrived.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Inbound {
-    /// A payload from `polypack/request` (a `PackingRequest` if well formed).
+    /// A payload from `polypack/request` (a `PackingRequest` if well formed; RTPS may append
+    /// up to 3 bytes of padding, which [`RosMessage::decode`] accepts).
     Request(Vec<u8>),
     /// A payload from `polypack/cancel` (a `Cancel` if well formed).
     Cancel(Vec<u8>),
