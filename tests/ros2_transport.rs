@@ -3,17 +3,16 @@
 #![cfg(feature = "ros2")]
 
 use std::process::{Command, Stdio};
-use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
+use polypack::config::{NodeConfig, Ros2Config};
+use polypack::geometry::{self, Support};
 use polypack::msgs::polypack_msgs::{
     Cancel, Descriptors, PackingRequest, Particle, ParticleBatch, RunStatus,
 };
 use polypack::msgs::RosMessage;
-use polypack::transport::ros2::{
-    message_type_name, Inbound, RawCdr, Ros2Config, Ros2Peer, Ros2Transport, TOPIC_CANCEL,
-    TOPIC_PARTICLES, TOPIC_REQUEST, TOPIC_STATUS,
-};
+use polypack::transport::ros2::{message_type_name, RawCdr, Ros2Peer, Ros2Transport};
+use polypack::transport::{Batch, Body, Outbound, Sink, Topic};
 use ros2_client::dds::rustdds::no_key::SerializerAdapter;
 use ros2_client::dds::rustdds::serialization::deserialize_from_cdr_with_rep_id;
 use ros2_client::dds::rustdds::{CDRSerializerAdapter, RepresentationIdentifier};
@@ -26,12 +25,14 @@ const BATCH: u32 = 1_000;
 
 /// A domain id of this test process for test number `k` (0..2), distinct from other
 /// concurrently running test processes with high probability.
-fn domain(k: u16) -> u16 {
-    let pid = u16::try_from(std::process::id() % 100).unwrap_or(0);
-    10 + pid * 2 + k
+fn domain(k: u32) -> u32 {
+    10 + (std::process::id() % 100) * 2 + k
 }
 
-fn config(domain_id: u16) -> Ros2Config {
+/// The namespace the tests run under (topics `/t/polypack/…`).
+const NS: &str = "t";
+
+fn config(domain_id: u32) -> Ros2Config {
     Ros2Config {
         enabled: true,
         domain_id,
@@ -40,16 +41,22 @@ fn config(domain_id: u16) -> Ros2Config {
 }
 
 /// Disc `i` of the synthetic run (every field depends on `i`).
-fn disc(i: u32) -> Particle {
+fn geometry_disc(i: u32) -> geometry::Particle {
     let f = f64::from(i);
-    Particle {
+    geometry::Particle {
         id: i,
         x: (f * 0.618_033_988_75) % 100.0,
         y: f * 1e-3,
         diameter: 0.5 + f64::from(i % 7) * 0.07,
-        support_a: i64::from(i) - 1,
-        support_b: if i % 3 == 0 { -1 } else { -2 },
+        supports: [
+            Some(i.checked_sub(1).map_or(Support::Floor, Support::Disc)),
+            (i % 3 == 0).then_some(Support::Floor),
+        ],
     }
+}
+
+fn disc(i: u32) -> Particle {
+    (&geometry_disc(i)).into()
 }
 
 fn batch(request_id: &str, sequence: u64) -> ParticleBatch {
@@ -106,54 +113,37 @@ fn dds_type_names_are_the_ros2_ones() {
 }
 
 #[test]
-fn bad_config_values_are_refused_with_their_key() {
-    let bad = [
-        Ros2Config {
-            domain_id: 233,
-            ..Ros2Config::default()
-        },
-        Ros2Config {
-            namespace: "no_slash".to_owned(),
-            ..Ros2Config::default()
-        },
-        Ros2Config {
-            max_in_flight: 0,
-            ..Ros2Config::default()
-        },
-        Ros2Config {
-            write_timeout_ms: 0,
-            ..Ros2Config::default()
-        },
-    ];
-    let keys = [
-        "ros2.domain_id",
-        "ros2.namespace",
-        "ros2.max_in_flight",
-        "ros2.write_timeout_ms",
-    ];
-    for (c, key) in bad.iter().zip(keys) {
+fn bad_ros2_settings_are_refused_with_their_key() {
+    for (text, key) in [
+        ("[ros2]\ndomain_id = 233", "ros2.domain_id"),
+        ("[ros2]\nmax_in_flight = 0", "ros2.max_in_flight"),
+        ("[ros2]\nwrite_timeout_ms = 0", "ros2.write_timeout_ms"),
+    ] {
+        let c: NodeConfig = toml::from_str(text).unwrap();
         let e = c.validate().unwrap_err().to_string();
         assert!(e.starts_with(&format!("invalid {key} = ")), "{e}");
     }
-    Ros2Config::default().validate().unwrap();
-    let unknown = toml::from_str::<Ros2Config>("domain_id = 3\nbogus = 1\n").unwrap_err();
+    let unknown = toml::from_str::<NodeConfig>("[ros2]\nbogus = 1\n").unwrap_err();
     assert!(unknown.to_string().contains("bogus"), "{unknown}");
+    let ok: NodeConfig =
+        toml::from_str("[ros2]\nenabled = true\ndomain_id = 7\nloopback_only = true").unwrap();
+    ok.validate().unwrap();
 }
 
 #[test]
 fn requests_and_cancels_reach_the_inbound_channel_as_sent() {
     let cfg = config(domain(0));
-    let (tx, rx) = mpsc::channel();
-    let transport = Ros2Transport::start(&cfg, tx).unwrap();
-    assert_eq!(transport.peer().node_name(), "/polypack");
-    let mut client = Ros2Peer::new(&cfg).unwrap();
+    let (tx, mut rx) = tokio::sync::mpsc::channel(16);
+    let transport = Ros2Transport::start(&cfg, NS, tx).unwrap();
+    assert_eq!(transport.peer().node_name(), "/t/polypack");
+    let mut client = Ros2Peer::new(&cfg, NS).unwrap();
     let requests = client
-        .publisher::<PackingRequest>(TOPIC_REQUEST, 16)
+        .publisher::<PackingRequest>(Topic::Request, 16)
         .unwrap();
-    let cancels = client.publisher::<Cancel>(TOPIC_CANCEL, 16).unwrap();
+    let cancels = client.publisher::<Cancel>(Topic::Cancel, 16).unwrap();
     wait_until("the node's subscriptions", Duration::from_secs(20), || {
-        client.subscription_count(TOPIC_REQUEST) >= 1
-            && client.subscription_count(TOPIC_CANCEL) >= 1
+        client.subscription_count(Topic::Request) >= 1
+            && client.subscription_count(Topic::Cancel) >= 1
     });
     // Matching follows discovery closely; give the reliable endpoints a moment to pair.
     std::thread::sleep(Duration::from_millis(300));
@@ -179,17 +169,25 @@ fn requests_and_cancels_reach_the_inbound_channel_as_sent() {
     requests.publish(&req).unwrap();
     cancels.publish(&cancel).unwrap();
     let mut got = Vec::new();
+    let t0 = Instant::now();
     while got.len() < 2 {
-        got.push(
-            rx.recv_timeout(Duration::from_secs(10))
-                .expect("inbound message"),
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "inbound: got only {got:?}"
         );
+        match rx.try_recv() {
+            Ok(m) => got.push(m),
+            Err(_) => std::thread::sleep(Duration::from_millis(10)),
+        }
     }
-    got.sort_by_key(|m| matches!(m, Inbound::Cancel(_)));
+    got.sort_by_key(|m| m.topic == Topic::Cancel);
+    assert_eq!(
+        (got[0].topic, got[1].topic),
+        (Topic::Request, Topic::Cancel)
+    );
+    assert!(got.iter().all(|m| m.via == "ros2"));
     // RTPS pads a payload to a multiple of 4 bytes; the padding arrives too.
-    let (Inbound::Request(r), Inbound::Cancel(c)) = (&got[0], &got[1]) else {
-        panic!("expected one request and one cancel, got {got:?}");
-    };
+    let (r, c) = (&got[0].cdr, &got[1].cdr);
     assert!(r.starts_with(&req.encode()) && r.len() - req.encode().len() < 4);
     assert!(c.starts_with(&cancel.encode()) && c.len() - cancel.encode().len() < 4);
     assert_eq!(PackingRequest::decode(r).unwrap(), req);
@@ -203,8 +201,8 @@ fn every_batch_of_a_1e5_disc_run_reaches_another_process() {
         max_in_flight: 4,
         ..config(domain(1))
     };
-    let (tx, _rx) = mpsc::channel();
-    let mut transport = Ros2Transport::start(&cfg, tx).unwrap();
+    let (tx, _rx) = tokio::sync::mpsc::channel(16);
+    let transport = Ros2Transport::start(&cfg, NS, tx).unwrap();
     let child = Command::new(std::env::current_exe().unwrap())
         .args(["--exact", "ros2_child", "--nocapture", "--test-threads=1"])
         .env(CHILD_DOMAIN, cfg.domain_id.to_string())
@@ -213,23 +211,32 @@ fn every_batch_of_a_1e5_disc_run_reaches_another_process() {
         .spawn()
         .unwrap();
     wait_until("the subscriber process", Duration::from_secs(30), || {
-        transport.peer().subscription_count(TOPIC_PARTICLES) >= 1
-            && transport.peer().subscription_count(TOPIC_STATUS) >= 1
+        transport.peer().subscription_count(Topic::Particles) >= 1
+            && transport.peer().subscription_count(Topic::Status) >= 1
     });
     std::thread::sleep(Duration::from_millis(300));
     let t0 = Instant::now();
     for seq in 0..u64::from(RUN_DISCS / BATCH) {
-        transport.publish_particles(&batch("big", seq)).unwrap();
+        let first = u32::try_from(seq).unwrap() * BATCH;
+        let discs: Vec<_> = (first..first + BATCH).map(geometry_disc).collect();
+        let b = Batch {
+            request_id: "big",
+            sequence: seq,
+            first_id: first,
+            particles: &discs,
+        };
+        transport.publish(&Outbound::new(Body::Batch(b))).unwrap();
     }
     let publish_time = t0.elapsed();
+    let done = RunStatus {
+        request_id: "big".to_owned(),
+        state: RunStatus::DONE,
+        deposited: u64::from(RUN_DISCS),
+        total: u64::from(RUN_DISCS),
+        message: String::new(),
+    };
     transport
-        .publish_status(&RunStatus {
-            request_id: "big".to_owned(),
-            state: RunStatus::DONE,
-            deposited: u64::from(RUN_DISCS),
-            total: u64::from(RUN_DISCS),
-            message: String::new(),
-        })
+        .publish(&Outbound::new(Body::Status(&done)))
         .unwrap();
     let out = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -252,9 +259,11 @@ fn ros2_child() {
         return;
     };
     let cfg = config(domain_id.parse().unwrap());
-    let mut peer = Ros2Peer::new(&cfg).unwrap();
-    let mut particles = peer.subscription::<ParticleBatch>(TOPIC_PARTICLES).unwrap();
-    let mut status = peer.subscription::<RunStatus>(TOPIC_STATUS).unwrap();
+    let mut peer = Ros2Peer::new(&cfg, NS).unwrap();
+    let mut particles = peer
+        .subscription::<ParticleBatch>(Topic::Particles)
+        .unwrap();
+    let mut status = peer.subscription::<RunStatus>(Topic::Status).unwrap();
     let n_batches = u64::from(RUN_DISCS / BATCH);
     let mut next = 0;
     let mut t_first = None;

@@ -1,7 +1,7 @@
 //! ROS 2 transport through `ros2-client` (RustDDS): one DDS participant and one node
-//! `/<namespace>/polypack` per process, the topics `polypack/request` and `polypack/cancel`
-//! subscribed and `polypack/particles`, `polypack/status`, `polypack/descriptors` published,
-//! all relative to the node namespace (namespace `/` gives `/polypack/particles`, …).
+//! `/NS/polypack` per process, the topics `/NS/polypack/request` and `/NS/polypack/cancel`
+//! subscribed and `/NS/polypack/particles`, `…/status`, `…/descriptors` published (names from
+//! [`Topic::ros_name`]); all reliable, volatile, keep-all.
 //!
 //! Payloads are the CDR bytes of [`crate::msgs`] unchanged: [`RawCdr`] carries them through
 //! RustDDS' serde-based CDR adapter byte for byte, and the DDS type names are the ROS 2 ones
@@ -9,16 +9,15 @@
 //!
 //! Flow control: RustDDS admits a sample into a reliable writer only while the number of
 //! samples not yet acknowledged by every matched reliable reader is below the writer's
-//! resource limit. The particle writer's limit is [`Ros2Config::max_in_flight`] batches, so
+//! resource limit. The particle writer's limit is `ros2.max_in_flight` batches, so
 //! a burst of batches is paced by the acknowledgements of the slowest subscriber instead of
 //! flooding the socket buffers (bursts beyond them were seen to lose their tail); a write
-//! that finds no room within [`Ros2Config::write_timeout_ms`] fails with
+//! that finds no room within `ros2.write_timeout_ms` fails with
 //! [`Ros2Error::Timeout`].
 
 use std::io;
 use std::marker::PhantomData;
 use std::net::{IpAddr, Ipv4Addr};
-use std::sync::mpsc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -34,89 +33,16 @@ use serde::de::{SeqAccess, Visitor};
 use serde::ser::SerializeTuple;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+use super::{deliver, Body, Inbound, InboundTx, Outbound, Sink, Topic, TransportError};
+use crate::config::Ros2Config;
 use crate::msgs::cdr::ENCAPSULATION_CDR_LE;
 use crate::msgs::polypack_msgs::{Cancel, Descriptors, PackingRequest, ParticleBatch, RunStatus};
 use crate::msgs::RosMessage;
-use crate::validate::ParamError;
 
-/// Topic of incoming packing requests (relative to the node namespace).
-pub const TOPIC_REQUEST: &str = "polypack/request";
-/// Topic of incoming cancels.
-pub const TOPIC_CANCEL: &str = "polypack/cancel";
-/// Topic of the streamed particle batches.
-pub const TOPIC_PARTICLES: &str = "polypack/particles";
-/// Topic of run progress.
-pub const TOPIC_STATUS: &str = "polypack/status";
-/// Topic of the final descriptors of a run.
-pub const TOPIC_DESCRIPTORS: &str = "polypack/descriptors";
 /// The node's base name.
 pub const NODE_NAME: &str = "polypack";
 
-/// Highest DDS domain id whose RTPS ports (7400 + 250·id + …) fit in 16 bits.
-pub const MAX_DOMAIN_ID: u16 = 232;
-
-/// The `[ros2]` section of a launch configuration.
-#[derive(Debug, Clone, PartialEq, Eq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Ros2Config {
-    /// Whether the node serves ROS 2 at all.
-    pub enabled: bool,
-    /// DDS domain id (ROS_DOMAIN_ID), 0..=232.
-    pub domain_id: u16,
-    /// Node namespace, `/` or `/a/b` (the topics live under it).
-    pub namespace: String,
-    /// Use only the loopback interface (127.0.0.1) for discovery and data.
-    pub loopback_only: bool,
-    /// Particle batches that may be unacknowledged by the slowest subscriber before a
-    /// publish waits, 1..=4096.
-    pub max_in_flight: u32,
-    /// Longest wait of one publish for room in the reliable window, ms, 1..=600000.
-    pub write_timeout_ms: u64,
-}
-
-impl Default for Ros2Config {
-    fn default() -> Self {
-        Self {
-            enabled: false,
-            domain_id: 0,
-            namespace: "/".to_owned(),
-            loopback_only: true,
-            max_in_flight: 32,
-            write_timeout_ms: 10_000,
-        }
-    }
-}
-
-impl Ros2Config {
-    /// Checks every field; the error names it as `ros2.<field>`.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        if self.domain_id > MAX_DOMAIN_ID {
-            return Err(ParamError::new("ros2.domain_id", self.domain_id, "0..=232"));
-        }
-        if NodeName::new(&self.namespace, NODE_NAME).is_err() {
-            return Err(ParamError::new(
-                "ros2.namespace",
-                &self.namespace,
-                "\"/\" or /name[/name…] of letters, digits and _",
-            ));
-        }
-        if !(1..=4096).contains(&self.max_in_flight) {
-            return Err(ParamError::new(
-                "ros2.max_in_flight",
-                self.max_in_flight,
-                "1..=4096",
-            ));
-        }
-        if !(1..=600_000).contains(&self.write_timeout_ms) {
-            return Err(ParamError::new(
-                "ros2.write_timeout_ms",
-                self.write_timeout_ms,
-                "1..=600000",
-            ));
-        }
-        Ok(())
-    }
-}
+const NAME: &str = "ros2";
 
 /// What went wrong in the ROS 2 transport.
 #[derive(Debug, thiserror::Error)]
@@ -125,33 +51,35 @@ pub enum Ros2Error {
     #[error("ROS 2 setup failed: {0}")]
     Setup(String),
     /// A publish found no room in the reliable window within the write timeout.
-    #[error("ROS 2 publish on {topic} timed out: the slowest subscriber acknowledges too slowly")]
+    #[error(
+        "ROS 2 publish on {topic:?} timed out: the slowest subscriber acknowledges too slowly"
+    )]
     Timeout {
         /// The topic written.
-        topic: &'static str,
+        topic: Topic,
     },
     /// A publish or take failed in RustDDS.
-    #[error("ROS 2 {op} on {topic} failed: {reason}")]
+    #[error("ROS 2 {op} on {topic:?} failed: {reason}")]
     Io {
         /// `publish` or `take`.
         op: &'static str,
         /// The topic.
-        topic: &'static str,
+        topic: Topic,
         /// RustDDS' description.
         reason: String,
     },
     /// A received payload is not a valid message of the topic's type.
-    #[error("undecodable message on {topic}: {source}")]
+    #[error("undecodable message on {topic:?}: {source}")]
     Decode {
         /// The topic.
-        topic: &'static str,
+        topic: Topic,
         /// Why it could not be decoded.
         source: crate::msgs::CdrError,
     },
 }
 
-fn setup(what: &str, e: impl std::fmt::Debug) -> Ros2Error {
-    Ros2Error::Setup(format!("{what}: {e:?}"))
+fn setup(what: impl std::fmt::Debug, e: impl std::fmt::Debug) -> Ros2Error {
+    Ros2Error::Setup(format!("{what:?}: {e:?}"))
 }
 
 /// One message payload as it is on the wire: the 4-byte encapsulation header then the CDR
@@ -215,18 +143,20 @@ fn reliable_qos(write_timeout: Duration) -> QosProfile {
         .history(History::KeepAll)
 }
 
-/// A participant and the node `/<namespace>/polypack` on it.
+/// A participant and the node `/NS/polypack` on it.
 pub struct Ros2Peer {
     node: Node,
     context: Context,
+    namespace: String,
     write_timeout: Duration,
 }
 
 impl Ros2Peer {
     /// Joins `config.domain_id` (loopback only when `config.loopback_only`) and creates the
-    /// node. `config` must be valid ([`Ros2Config::validate`]).
-    pub fn new(config: &Ros2Config) -> Result<Self, Ros2Error> {
-        let mut builder = DomainParticipantBuilder::new(config.domain_id);
+    /// node under `namespace` (as in the launch configuration: `""`, `lab`, `a/b`).
+    pub fn new(config: &Ros2Config, namespace: &str) -> Result<Self, Ros2Error> {
+        let domain = u16::try_from(config.domain_id).map_err(|e| setup("ros2.domain_id", e))?;
+        let mut builder = DomainParticipantBuilder::new(domain);
         if config.loopback_only {
             builder = builder
                 .with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)])
@@ -235,14 +165,15 @@ impl Ros2Peer {
         let participant = builder.build().map_err(|e| setup("DDS participant", e))?;
         let context =
             Context::from_domain_participant(participant).map_err(|e| setup("context", e))?;
-        let name =
-            NodeName::new(&config.namespace, NODE_NAME).map_err(|e| setup("node name", e))?;
+        let name = NodeName::new(&node_namespace(namespace), NODE_NAME)
+            .map_err(|e| setup("node name", e))?;
         let node = context
             .new_node(name, NodeOptions::new().enable_rosout(false))
             .map_err(|e| setup("node", e))?;
         Ok(Self {
             node,
             context,
+            namespace: namespace.to_owned(),
             write_timeout: Duration::from_millis(config.write_timeout_ms),
         })
     }
@@ -252,23 +183,15 @@ impl Ros2Peer {
         self.node.fully_qualified_name()
     }
 
-    /// The fully qualified ROS name of `topic` (relative to the node namespace).
-    pub fn topic_name(&self, topic: &str) -> String {
-        match self.node.namespace() {
-            "/" => format!("/{topic}"),
-            ns => format!("{ns}/{topic}"),
-        }
-    }
-
     /// Creates the topic `topic` of type `M`; `limits` caps the samples a writer may have
     /// unacknowledged (and a reader's cache keeps) when given.
     fn topic<M: RosMessage>(
         &self,
-        topic: &'static str,
+        topic: Topic,
         limits: Option<i32>,
     ) -> Result<rustdds::Topic, Ros2Error> {
         // Absolute, so that the root namespace does not give `rt//polypack/…`.
-        let name = Name::parse(&self.topic_name(topic)).map_err(|e| setup(topic, e))?;
+        let name = Name::parse(&topic.ros_name(&self.namespace)).map_err(|e| setup(topic, e))?;
         let node = NodeName::new(self.node.namespace(), NODE_NAME).map_err(|e| setup(topic, e))?;
         let dds_name = name.to_dds_name("rt", &node, "");
         let mut qos = QosPolicies::from(&reliable_qos(self.write_timeout));
@@ -297,7 +220,7 @@ impl Ros2Peer {
     /// A publisher of `M` on `topic`; at most `max_in_flight` samples unacknowledged.
     pub fn publisher<M: RosMessage>(
         &mut self,
-        topic: &'static str,
+        topic: Topic,
         max_in_flight: u32,
     ) -> Result<CdrPublisher<M>, Ros2Error> {
         let limit = i32::try_from(max_in_flight).unwrap_or(i32::MAX);
@@ -316,7 +239,7 @@ impl Ros2Peer {
     /// A subscription to `M` on `topic` (reliable, keep-all, unbounded cache).
     pub fn subscription<M: RosMessage>(
         &mut self,
-        topic: &'static str,
+        topic: Topic,
     ) -> Result<CdrSubscription<M>, Ros2Error> {
         let mut inner = self.raw_subscription::<M>(topic)?;
         let poll = mio1::Poll::new().map_err(|e| setup("poll", e))?;
@@ -333,7 +256,7 @@ impl Ros2Peer {
 
     fn raw_subscription<M: RosMessage>(
         &mut self,
-        topic: &'static str,
+        topic: Topic,
     ) -> Result<Subscription<RawCdr>, Ros2Error> {
         let t = self.topic::<M>(topic, Some(i32::MAX))?;
         self.node
@@ -342,20 +265,21 @@ impl Ros2Peer {
     }
 
     /// Subscriptions discovered on `topic` (other participants' readers).
-    pub fn subscription_count(&self, topic: &str) -> usize {
-        self.node.subscription_count(&self.topic_name(topic))
+    pub fn subscription_count(&self, topic: Topic) -> usize {
+        self.node
+            .subscription_count(&topic.ros_name(&self.namespace))
     }
 
     /// Publishers discovered on `topic`.
-    pub fn publisher_count(&self, topic: &str) -> usize {
-        self.node.publisher_count(&self.topic_name(topic))
+    pub fn publisher_count(&self, topic: Topic) -> usize {
+        self.node.publisher_count(&topic.ros_name(&self.namespace))
     }
 }
 
 /// Publishes messages of type `M` as their CDR bytes.
 pub struct CdrPublisher<M> {
     inner: Publisher<RawCdr>,
-    topic: &'static str,
+    topic: Topic,
     _m: PhantomData<fn(&M)>,
 }
 
@@ -384,7 +308,7 @@ impl<M: RosMessage> CdrPublisher<M> {
 /// Receives messages of type `M` (or their raw bytes).
 pub struct CdrSubscription<M> {
     inner: Subscription<RawCdr>,
-    topic: &'static str,
+    topic: Topic,
     poll: mio1::Poll,
     _m: PhantomData<fn() -> M>,
 }
@@ -438,7 +362,7 @@ fn poll_interrupted_ok(r: io::Result<()>) -> io::Result<()> {
     }
 }
 
-fn take_raw(sub: &Subscription<RawCdr>, topic: &'static str) -> Result<Option<RawCdr>, Ros2Error> {
+fn take_raw(sub: &Subscription<RawCdr>, topic: Topic) -> Result<Option<RawCdr>, Ros2Error> {
     sub.take()
         .map(|m| m.map(|(raw, _info)| raw))
         .map_err(|e| Ros2Error::Io {
@@ -448,18 +372,14 @@ fn take_raw(sub: &Subscription<RawCdr>, topic: &'static str) -> Result<Option<Ra
         })
 }
 
-/// A request or cancel received by the node, as the CDR bytes that arrived.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Inbound {
-    /// A payload from `polypack/request` (a `PackingRequest` if well formed; RTPS may append
-    /// up to 3 bytes of padding, which [`RosMessage::decode`] accepts).
-    Request(Vec<u8>),
-    /// A payload from `polypack/cancel` (a `Cancel` if well formed).
-    Cancel(Vec<u8>),
+/// The ROS 2 node name's namespace for a launch-configuration namespace (`""` → `/`,
+/// `lab/` → `/lab`).
+fn node_namespace(namespace: &str) -> String {
+    format!("/{}", namespace.trim_matches('/'))
 }
 
-/// The node's side of ROS 2: publishes particles, status and descriptors, and forwards
-/// requests and cancels to a channel from a background thread.
+/// The node's side of ROS 2: publishes particles, status and descriptors, and hands requests
+/// and cancels to the node's inbound channel from a background thread.
 pub struct Ros2Transport {
     particles: CdrPublisher<ParticleBatch>,
     status: CdrPublisher<RunStatus>,
@@ -474,15 +394,19 @@ const CANCELS: mio1::Token = mio1::Token(1);
 const WAKE: mio1::Token = mio1::Token(2);
 
 impl Ros2Transport {
-    /// Starts the transport; inbound payloads go to `inbound` until the transport is
-    /// dropped or the receiver hangs up.
-    pub fn start(config: &Ros2Config, inbound: mpsc::Sender<Inbound>) -> Result<Self, Ros2Error> {
-        let mut peer = Ros2Peer::new(config)?;
-        let particles = peer.publisher(TOPIC_PARTICLES, config.max_in_flight)?;
-        let status = peer.publisher(TOPIC_STATUS, 1024)?;
-        let descriptors = peer.publisher(TOPIC_DESCRIPTORS, 64)?;
-        let mut requests = peer.raw_subscription::<PackingRequest>(TOPIC_REQUEST)?;
-        let mut cancels = peer.raw_subscription::<Cancel>(TOPIC_CANCEL)?;
+    /// Starts the transport under `namespace`; inbound payloads go to `inbound` until the
+    /// transport is dropped.
+    pub fn start(
+        config: &Ros2Config,
+        namespace: &str,
+        inbound: InboundTx,
+    ) -> Result<Self, Ros2Error> {
+        let mut peer = Ros2Peer::new(config, namespace)?;
+        let particles = peer.publisher(Topic::Particles, config.max_in_flight)?;
+        let status = peer.publisher(Topic::Status, 1024)?;
+        let descriptors = peer.publisher(Topic::Descriptors, 64)?;
+        let mut requests = peer.raw_subscription::<PackingRequest>(Topic::Request)?;
+        let mut cancels = peer.raw_subscription::<Cancel>(Topic::Cancel)?;
         let poll = mio1::Poll::new().map_err(|e| setup("poll", e))?;
         for (sub, token) in [(&mut requests, REQUESTS), (&mut cancels, CANCELS)] {
             poll.registry()
@@ -508,20 +432,35 @@ impl Ros2Transport {
     pub fn peer(&self) -> &Ros2Peer {
         &self.peer
     }
+}
 
-    /// Publishes one batch; waits while `max_in_flight` batches are unacknowledged.
-    pub fn publish_particles(&mut self, batch: &ParticleBatch) -> Result<(), Ros2Error> {
-        self.particles.publish(batch)
+impl Sink for Ros2Transport {
+    fn name(&self) -> &'static str {
+        NAME
     }
 
-    /// Publishes a progress report.
-    pub fn publish_status(&mut self, status: &RunStatus) -> Result<(), Ros2Error> {
-        self.status.publish(status)
+    /// Waits while `ros2.max_in_flight` particle batches are unacknowledged.
+    fn publish(&self, msg: &Outbound<'_>) -> Result<(), TransportError> {
+        let raw = RawCdr(msg.cdr().to_vec());
+        match msg.body() {
+            Body::Batch(_) => self.particles.publish_raw(raw),
+            Body::Status(_) => self.status.publish_raw(raw),
+            Body::Descriptors(_) => self.descriptors.publish_raw(raw),
+        }
+        .map_err(|e| TransportError::Publish {
+            middleware: NAME,
+            topic: msg.topic(),
+            reason: e.to_string(),
+        })
     }
+}
 
-    /// Publishes the descriptors of a finished run.
-    pub fn publish_descriptors(&mut self, d: &Descriptors) -> Result<(), Ros2Error> {
-        self.descriptors.publish(d)
+impl From<Ros2Error> for TransportError {
+    fn from(e: Ros2Error) -> Self {
+        TransportError::Setup {
+            middleware: NAME,
+            reason: e.to_string(),
+        }
     }
 }
 
@@ -537,28 +476,30 @@ impl Drop for Ros2Transport {
     }
 }
 
-/// Forwards requests and cancels until woken through [`WAKE`] or the receiver is gone.
+/// Forwards requests and cancels until woken through [`WAKE`].
 fn listen(
     mut poll: mio1::Poll,
     requests: Subscription<RawCdr>,
     cancels: Subscription<RawCdr>,
-    inbound: mpsc::Sender<Inbound>,
+    inbound: InboundTx,
 ) {
     let mut events = mio1::Events::with_capacity(16);
     loop {
         loop {
-            let got = [
-                take_raw(&requests, TOPIC_REQUEST).map(|r| r.map(|r| Inbound::Request(r.0))),
-                take_raw(&cancels, TOPIC_CANCEL).map(|r| r.map(|r| Inbound::Cancel(r.0))),
-            ];
             let mut any = false;
-            for r in got {
-                match r {
-                    Ok(Some(msg)) => {
+            for (sub, topic) in [(&requests, Topic::Request), (&cancels, Topic::Cancel)] {
+                match take_raw(sub, topic) {
+                    Ok(Some(raw)) => {
                         any = true;
-                        if inbound.send(msg).is_err() {
-                            return;
-                        }
+                        // RTPS may append up to 3 bytes of padding; decode accepts them.
+                        deliver(
+                            &inbound,
+                            Inbound {
+                                topic,
+                                cdr: raw.0,
+                                via: NAME,
+                            },
+                        );
                     }
                     Ok(None) => {}
                     Err(e) => tracing::warn!("ROS 2 inbound: {e}"),
