@@ -193,6 +193,20 @@ pub struct Iceoryx2Config {
     pub enabled: bool,
     /// iceoryx2 service name of the particle batches (non-empty, at most 255 bytes).
     pub service: String,
+    /// Batches a subscriber can hold unread, in `[1, 1024]`.
+    pub buffer: u32,
+    /// Subscribers the service admits at once, in `[1, 64]`.
+    pub max_subscribers: u32,
+    /// How long a publish waits for a subscriber whose buffer is full, ms, in `[0, 10000]`;
+    /// then that subscriber misses the batch (counted and logged), and misses every further
+    /// batch while its buffer stays full, without waiting again.
+    pub slow_consumer_wait_ms: u32,
+    /// Directory of iceoryx2's service and node files (absolute; `""`: iceoryx2's default
+    /// `/tmp/iceoryx2/`). Node and consumers must agree on it and on `prefix`.
+    pub root_dir: String,
+    /// Prefix of every shared-memory object and file name (letters, digits, `_`, `-`, `.`;
+    /// 1 to 32 bytes).
+    pub prefix: String,
 }
 
 impl Default for Iceoryx2Config {
@@ -200,6 +214,11 @@ impl Default for Iceoryx2Config {
         Self {
             enabled: false,
             service: "polypack/particles".to_string(),
+            buffer: 16,
+            max_subscribers: 8,
+            slow_consumer_wait_ms: 100,
+            root_dir: String::new(),
+            prefix: "iox2_".to_string(),
         }
     }
 }
@@ -412,6 +431,30 @@ impl NodeConfig {
                 "iceoryx2.service",
                 format!("{service:?}"),
                 "a non-empty name of at most 255 bytes",
+            ));
+        }
+        let ix = &self.iceoryx2;
+        check_int("iceoryx2.buffer", ix.buffer.into(), 1, 1024)?;
+        check_int("iceoryx2.max_subscribers", ix.max_subscribers.into(), 1, 64)?;
+        check_int(
+            "iceoryx2.slow_consumer_wait_ms",
+            ix.slow_consumer_wait_ms.into(),
+            0,
+            10_000,
+        )?;
+        if !ix.root_dir.is_empty() && !ix.root_dir.starts_with('/') {
+            return Err(ParamError::new(
+                "iceoryx2.root_dir",
+                format!("{:?}", ix.root_dir),
+                "\"\" or an absolute directory path",
+            ));
+        }
+        let prefix_ok = |c: char| c.is_ascii_alphanumeric() || "_-.".contains(c);
+        if ix.prefix.is_empty() || ix.prefix.len() > 32 || !ix.prefix.chars().all(prefix_ok) {
+            return Err(ParamError::new(
+                "iceoryx2.prefix",
+                format!("{:?}", ix.prefix),
+                "1 to 32 letters, digits, _, - or .",
             ));
         }
         let r = &self.recording;

@@ -141,22 +141,21 @@ pub async fn open_sinks(
         #[cfg(not(feature = "ros2"))]
         return Err(not_built("ros2.enabled", "ros2").into());
     }
-    for (enabled, key, what) in [
-        (
-            config.iceoryx2.enabled,
-            "iceoryx2.enabled",
-            "the iceoryx2 adapter",
-        ),
-        #[cfg(not(feature = "mcap"))]
-        (
-            config.recording.enabled,
-            "recording.enabled",
-            "MCAP recording (feature mcap)",
-        ),
-    ] {
-        if enabled {
-            return Err(not_built(key, what).into());
+    if config.iceoryx2.enabled {
+        #[cfg(feature = "iceoryx2")]
+        {
+            use crate::transport::iceoryx2::IceoryxTransport;
+            let batch = usize::try_from(config.batching.count).unwrap_or(usize::MAX);
+            let x = IceoryxTransport::open(&config.iceoryx2, batch)
+                .map_err(crate::transport::TransportError::from)?;
+            sinks.push(Arc::new(x));
         }
+        #[cfg(not(feature = "iceoryx2"))]
+        return Err(not_built("iceoryx2.enabled", "iceoryx2").into());
+    }
+    #[cfg(not(feature = "mcap"))]
+    if config.recording.enabled {
+        return Err(not_built("recording.enabled", "MCAP recording (feature mcap)").into());
     }
     Ok(sinks)
 }
