@@ -8,8 +8,8 @@ use std::time::{Duration, Instant};
 use polypack::config::Iceoryx2Config;
 use polypack::geometry::{Particle, Support};
 use polypack::transport::iceoryx2::{
-    latency_quantile, request_hash, IceoryxError, IceoryxSubscriber, IceoryxTransport,
-    IoxParticle, REQUEST_ID_BYTES,
+    latency_quantile, request_hash, IceoryxError, IceoryxSubscriber, IceoryxTransport, IoxParticle,
+    REQUEST_ID_BYTES,
 };
 
 /// Set in the subscriber process of [`every_batch_reaches_another_process`]: root dir,
@@ -18,13 +18,15 @@ const CHILD: &str = "POLYPACK_TEST_IOX_CHILD";
 const RUN_DISCS: u32 = 100_000;
 const BATCH: u32 = 1_000;
 
-/// A configuration of its own for test `k`: own root directory, prefix and service name.
+/// A configuration of its own for test `k`: own root directory and service name. The prefix
+/// is shared by the tests (iceoryx2 keeps one small management segment per prefix in
+/// /dev/shm); the shared-memory objects of a service are named after the service.
 fn config(root: &std::path::Path, k: u32) -> Iceoryx2Config {
     Iceoryx2Config {
         enabled: true,
         service: format!("polypack/test/{}/{k}", std::process::id()),
         root_dir: root.to_str().unwrap().to_owned(),
-        prefix: format!("pp{}_{k}_", std::process::id()),
+        prefix: "polypack_test_".to_owned(),
         ..Iceoryx2Config::default()
     }
 }
@@ -38,7 +40,7 @@ fn disc(i: u32) -> Particle {
         diameter: 0.5 + f64::from(i % 7) * 0.07,
         supports: [
             Some(i.checked_sub(1).map_or(Support::Floor, Support::Disc)),
-            (i % 3 == 0).then_some(Support::Floor),
+            i.is_multiple_of(3).then_some(Support::Floor),
         ],
     }
 }
@@ -57,8 +59,16 @@ fn every_batch_reaches_another_process() {
     };
     let tx = IceoryxTransport::open(&cfg, BATCH as usize).unwrap();
     let child = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "iceoryx2_child", "--nocapture", "--test-threads=1"])
-        .env(CHILD, format!("{}\n{}\n{}", cfg.root_dir, cfg.prefix, cfg.service))
+        .args([
+            "--exact",
+            "iceoryx2_child",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(
+            CHILD,
+            format!("{}\n{}\n{}", cfg.root_dir, cfg.prefix, cfg.service),
+        )
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
@@ -148,7 +158,10 @@ fn a_full_subscriber_costs_one_bounded_wait_then_misses_counted_batches() {
     let t0 = Instant::now();
     assert_eq!(send(4), 0, "buffer full: batch 4 is missed after the wait");
     let waited = t0.elapsed();
-    assert!(waited >= Duration::from_millis(50), "waited only {waited:?}");
+    assert!(
+        waited >= Duration::from_millis(50),
+        "waited only {waited:?}"
+    );
     let t1 = Instant::now();
     for seq in 5..10 {
         assert_eq!(send(seq), 0, "still full: batch {seq} is missed");
@@ -186,16 +199,31 @@ fn long_request_ids_are_cut_and_told_apart_by_hash() {
     assert_eq!(b.particles, vec![IoxParticle::from(&disc(5))]);
     // Wire form and shared-memory form carry the same fields.
     let wire = polypack::msgs::polypack_msgs::Particle::from(&disc(5));
-    assert_eq!(polypack::msgs::polypack_msgs::Particle::from(&b.particles[0]), wire);
+    assert_eq!(
+        polypack::msgs::polypack_msgs::Particle::from(&b.particles[0]),
+        wire
+    );
 }
 
 #[test]
 fn latency_quantiles_by_nearest_rank() {
     let mut v: Vec<Duration> = (1..=100).rev().map(Duration::from_micros).collect();
-    assert_eq!(latency_quantile(&mut v, 0.99), Some(Duration::from_micros(99)));
-    assert_eq!(latency_quantile(&mut v, 0.5), Some(Duration::from_micros(50)));
-    assert_eq!(latency_quantile(&mut v, 1.0), Some(Duration::from_micros(100)));
-    assert_eq!(latency_quantile(&mut v, 0.0), Some(Duration::from_micros(1)));
+    assert_eq!(
+        latency_quantile(&mut v, 0.99),
+        Some(Duration::from_micros(99))
+    );
+    assert_eq!(
+        latency_quantile(&mut v, 0.5),
+        Some(Duration::from_micros(50))
+    );
+    assert_eq!(
+        latency_quantile(&mut v, 1.0),
+        Some(Duration::from_micros(100))
+    );
+    assert_eq!(
+        latency_quantile(&mut v, 0.0),
+        Some(Duration::from_micros(1))
+    );
     assert_eq!(latency_quantile(&mut [], 0.99), None);
     // FNV-1a 64 reference values.
     assert_eq!(request_hash(""), 0xcbf2_9ce4_8422_2325);

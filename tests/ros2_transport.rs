@@ -50,7 +50,7 @@ fn geometry_disc(i: u32) -> geometry::Particle {
         diameter: 0.5 + f64::from(i % 7) * 0.07,
         supports: [
             Some(i.checked_sub(1).map_or(Support::Floor, Support::Disc)),
-            (i % 3 == 0).then_some(Support::Floor),
+            i.is_multiple_of(3).then_some(Support::Floor),
         ],
     }
 }

@@ -160,6 +160,12 @@ pub async fn open_sinks(
     Ok(sinks)
 }
 
+#[cfg(not(all(
+    feature = "zenoh",
+    feature = "ros2",
+    feature = "iceoryx2",
+    feature = "mcap"
+)))]
 fn not_built(key: &str, what: &str) -> ParamError {
     ParamError::new(
         key,

@@ -23,9 +23,8 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use iceoryx2::port::{BackpressureAction, BackpressureInfo};
 use iceoryx2::prelude::{
-    ipc_threadsafe, AllocationStrategy, BackpressureStrategy, Config, FileName, Node,
-    NodeBuilder, Path, PortFactory as _, SemanticString, ServiceName, SignalHandlingMode,
-    ZeroCopySend,
+    ipc_threadsafe, AllocationStrategy, BackpressureStrategy, Config, FileName, Node, NodeBuilder,
+    Path, PortFactory as _, SemanticString, ServiceName, SignalHandlingMode, ZeroCopySend,
 };
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 
@@ -299,8 +298,9 @@ impl IceoryxTransport {
         first_id: u32,
         particles: &[Particle],
     ) -> Result<usize, IceoryxError> {
-        let count = u32::try_from(particles.len())
-            .map_err(|_| IceoryxError::Publish(format!("{} discs in one batch", particles.len())))?;
+        let count = u32::try_from(particles.len()).map_err(|_| {
+            IceoryxError::Publish(format!("{} discs in one batch", particles.len()))
+        })?;
         let publisher = self
             .publisher
             .lock()
@@ -426,7 +426,10 @@ impl IceoryxSubscriber {
     }
 
     /// The next batch, polling (with yields) up to `timeout`; `None` when none came.
-    pub fn recv_timeout(&mut self, timeout: Duration) -> Result<Option<ReceivedBatch>, IceoryxError> {
+    pub fn recv_timeout(
+        &mut self,
+        timeout: Duration,
+    ) -> Result<Option<ReceivedBatch>, IceoryxError> {
         let t0 = Instant::now();
         loop {
             if let Some(b) = self.try_recv()? {
