@@ -130,27 +130,42 @@ pub async fn open_sinks(
         #[cfg(not(feature = "zenoh"))]
         return Err(not_built("zenoh.enabled", "zenoh").into());
     }
-    for (enabled, key, what) in [
-        (config.ros2.enabled, "ros2.enabled", "the ROS 2 adapter"),
-        (
-            config.iceoryx2.enabled,
-            "iceoryx2.enabled",
-            "the iceoryx2 adapter",
-        ),
-        #[cfg(not(feature = "mcap"))]
-        (
-            config.recording.enabled,
-            "recording.enabled",
-            "MCAP recording (feature mcap)",
-        ),
-    ] {
-        if enabled {
-            return Err(not_built(key, what).into());
+    if config.ros2.enabled {
+        #[cfg(feature = "ros2")]
+        {
+            use crate::transport::ros2::Ros2Transport;
+            let r = Ros2Transport::start(&config.ros2, &config.namespace, inbound.clone())
+                .map_err(crate::transport::TransportError::from)?;
+            sinks.push(Arc::new(r));
         }
+        #[cfg(not(feature = "ros2"))]
+        return Err(not_built("ros2.enabled", "ros2").into());
+    }
+    if config.iceoryx2.enabled {
+        #[cfg(feature = "iceoryx2")]
+        {
+            use crate::transport::iceoryx2::IceoryxTransport;
+            let batch = usize::try_from(config.batching.count).unwrap_or(usize::MAX);
+            let x = IceoryxTransport::open(&config.iceoryx2, batch)
+                .map_err(crate::transport::TransportError::from)?;
+            sinks.push(Arc::new(x));
+        }
+        #[cfg(not(feature = "iceoryx2"))]
+        return Err(not_built("iceoryx2.enabled", "iceoryx2").into());
+    }
+    #[cfg(not(feature = "mcap"))]
+    if config.recording.enabled {
+        return Err(not_built("recording.enabled", "MCAP recording (feature mcap)").into());
     }
     Ok(sinks)
 }
 
+#[cfg(not(all(
+    feature = "zenoh",
+    feature = "ros2",
+    feature = "iceoryx2",
+    feature = "mcap"
+)))]
 fn not_built(key: &str, what: &str) -> ParamError {
     ParamError::new(
         key,

@@ -12,6 +12,10 @@
 //! [`Topic::ros_name`]); zenoh keys are the same names without the leading slash
 //! ([`Topic::key`]). Every CDR payload is the same bytes on every middleware.
 
+#[cfg(feature = "iceoryx2")]
+pub mod iceoryx2;
+#[cfg(feature = "ros2")]
+pub mod ros2;
 #[cfg(feature = "zenoh")]
 pub mod zenoh;
 
