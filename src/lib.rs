@@ -11,8 +11,10 @@ pub mod deposit;
 pub mod geometry;
 pub mod msgs;
 pub mod output;
+pub mod plot;
 pub mod psd;
 #[cfg(feature = "mcap")]
 pub mod record;
 pub mod rng;
+pub mod sweep;
 pub mod validate;

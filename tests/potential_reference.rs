@@ -142,7 +142,11 @@ impl Brute {
                 let (t0, t1) = if ang.is_empty() {
                     (0.0, TAU)
                 } else {
-                    let t1 = if k + 1 < ang.len() { ang[k + 1] } else { ang[0] + TAU };
+                    let t1 = if k + 1 < ang.len() {
+                        ang[k + 1]
+                    } else {
+                        ang[0] + TAU
+                    };
                     (ang[k], t1)
                 };
                 let tm = 0.5 * (t0 + t1);
@@ -154,7 +158,11 @@ impl Brute {
             let (x0, x1) = if floor_xs.is_empty() {
                 (0.0, self.width)
             } else {
-                let x1 = if k + 1 < floor_xs.len() { floor_xs[k + 1] } else { floor_xs[0] + self.width };
+                let x1 = if k + 1 < floor_xs.len() {
+                    floor_xs[k + 1]
+                } else {
+                    floor_xs[0] + self.width
+                };
                 (floor_xs[k], x1)
             };
             boundary[floor_base + k] = x1 > x0 && !self.covered([0.5 * (x0 + x1), r], r, None);
@@ -176,7 +184,8 @@ impl Brute {
                     incident.push(arr.arc_after(j, tj));
                 }
                 None => {
-                    let x = (self.discs[i].x + (self.discs[i].r + r) * th.cos()).rem_euclid(self.width);
+                    let x =
+                        (self.discs[i].x + (self.discs[i].r + r) * th.cos()).rem_euclid(self.width);
                     incident.push(arr.floor_before(x));
                     incident.push(arr.floor_after(x));
                 }
@@ -282,7 +291,9 @@ impl Brute {
                     let a = self.discs[j];
                     let mut b = self.discs[k];
                     b.x += shift as f64 * self.width;
-                    let Some(p) = pair_site(a, b, r) else { continue };
+                    let Some(p) = pair_site(a, b, r) else {
+                        continue;
+                    };
                     if !is_stable(p, a, b) || p[1] < r - self.tol {
                         continue;
                     }
@@ -368,7 +379,11 @@ fn compare(span: f64, a: f64, b: f64, n: usize, width: f64, seed: u64) {
             Some((j, k)) => [Some(Support::Disc(j as u32)), Some(Support::Disc(k as u32))],
         };
         assert_eq!(p.supports, expect, "disc {i}");
-        brute.discs.push(Disc { x: q[0], y: q[1], r });
+        brute.discs.push(Disc {
+            x: q[0],
+            y: q[1],
+            r,
+        });
     }
 }
 

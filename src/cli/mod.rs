@@ -1,8 +1,10 @@
 //! The `polypack` command line: one subcommand per file of this folder.
 
 pub mod domain;
+pub mod plot;
 pub mod psd;
 pub mod psd_args;
+pub mod sweep;
 
 use clap::{Parser, Subcommand};
 
@@ -22,6 +24,10 @@ pub enum Command {
     Psd(psd::Args),
     /// Map the accessible domain of shape parameters (a, b) (paper Fig. 6) to CSV, SVG, PNG.
     Domain(domain::Args),
+    /// Run a parameter sweep from a TOML config (resumable): results.csv, curves.jsonl.
+    Sweep(sweep::Args),
+    /// Draw the paper's figures (SVG and PNG) from a sweep's output directory.
+    Plot(plot::Args),
 }
 
 /// Run the parsed command line; returns the process exit code.
@@ -29,6 +35,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Psd(args) => psd::run(args),
         Command::Domain(args) => domain::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Plot(args) => plot::run(args),
     }
 }
 
@@ -38,6 +46,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
     let bad_input = e.chain().any(|c| {
         c.downcast_ref::<crate::validate::ParamError>().is_some()
             || c.downcast_ref::<crate::psd::PsdError>().is_some()
+            || c.downcast_ref::<crate::sweep::ConfigError>().is_some()
             || c.downcast_ref::<clap::Error>().is_some()
     });
     if bad_input {

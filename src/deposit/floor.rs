@@ -94,9 +94,15 @@ mod tests {
         let mut full = vec![(0.0, 6.0), (5.0, 6.0)];
         assert!(circle_gaps(&mut full, 10.0).is_empty());
         let mut wrap_covers_start = vec![(-1.0, 3.0), (5.0, 1.0)];
-        assert_eq!(circle_gaps(&mut wrap_covers_start, 10.0), vec![(2.0, 5.0), (6.0, 9.0)]);
+        assert_eq!(
+            circle_gaps(&mut wrap_covers_start, 10.0),
+            vec![(2.0, 5.0), (6.0, 9.0)]
+        );
         let mut across = vec![(2.0, 1.0), (5.0, 1.0)];
-        assert_eq!(circle_gaps(&mut across, 10.0), vec![(3.0, 5.0), (6.0, 12.0)]);
+        assert_eq!(
+            circle_gaps(&mut across, 10.0),
+            vec![(3.0, 5.0), (6.0, 12.0)]
+        );
     }
 
     #[test]
@@ -104,7 +110,10 @@ mod tests {
         let pieces = canonical_pieces(&[(8.0, 11.0), (4.0, 5.0)], 10.0);
         assert_eq!(pieces, vec![(0.0, 1.0), (4.0, 5.0), (8.0, 10.0)]);
         assert_eq!(pick(&pieces, 0.0), Some(0.0));
-        assert_eq!(pick(&pieces, 0.25 + 1e-9).map(|x| (x - 4.0).abs() < 1e-8), Some(true));
+        assert_eq!(
+            pick(&pieces, 0.25 + 1e-9).map(|x| (x - 4.0).abs() < 1e-8),
+            Some(true)
+        );
         assert_eq!(pick(&pieces, 0.5), Some(8.0));
         assert_eq!(pick(&pieces, 0.75), Some(9.0));
         assert_eq!(pick(&[], 0.3), None);

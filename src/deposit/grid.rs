@@ -161,7 +161,13 @@ impl Grid {
     /// Visit rows from the one holding height `y_hi` down to the floor, over the columns
     /// covering `[x − reach, x + reach]`: `f(None, row_top)` at the start of each row (return
     /// `true` to stop), then `f(Some(image), row_top)` for each disc of that row.
-    pub fn scan_down(&self, x: f64, reach: f64, y_hi: f64, mut f: impl FnMut(Option<Entry>, f64) -> bool) {
+    pub fn scan_down(
+        &self,
+        x: f64,
+        reach: f64,
+        y_hi: f64,
+        mut f: impl FnMut(Option<Entry>, f64) -> bool,
+    ) {
         if self.top_row < 0 {
             return;
         }
@@ -197,20 +203,48 @@ mod tests {
     #[test]
     fn images_across_the_periodic_edge() {
         let mut g = Grid::new(10.0, 1.0);
-        g.insert(0, Disc { x: 0.2, y: 0.5, r: 0.5 });
-        g.insert(1, Disc { x: 9.9, y: 0.5, r: 0.5 });
+        g.insert(
+            0,
+            Disc {
+                x: 0.2,
+                y: 0.5,
+                r: 0.5,
+            },
+        );
+        g.insert(
+            1,
+            Disc {
+                x: 9.9,
+                y: 0.5,
+                r: 0.5,
+            },
+        );
         let mut seen = Vec::new();
         g.for_each_near(10.0, 0.5, 0.5, |e| seen.push((e.id, e.disc.x)));
         seen.sort_by(|a, b| a.0.cmp(&b.0));
         assert_eq!(seen, vec![(0, 10.2), (1, 9.9)]);
-        assert!(g.remove(1, Disc { x: 9.9, y: 0.5, r: 0.5 }));
+        assert!(g.remove(
+            1,
+            Disc {
+                x: 9.9,
+                y: 0.5,
+                r: 0.5
+            }
+        ));
         assert_eq!(g.len(), 1);
     }
 
     #[test]
     fn narrow_box_reports_every_image() {
         let mut g = Grid::new(2.0, 1.0);
-        g.insert(0, Disc { x: 0.5, y: 0.5, r: 0.5 });
+        g.insert(
+            0,
+            Disc {
+                x: 0.5,
+                y: 0.5,
+                r: 0.5,
+            },
+        );
         let mut xs = Vec::new();
         g.for_each_near(1.0, 0.5, 2.4, |e| xs.push(e.disc.x));
         xs.sort_by(f64::total_cmp);

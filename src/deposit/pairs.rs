@@ -49,8 +49,16 @@ impl Excluded {
 
     /// Exclude the open interval `(a, b)` shrunk by the margin (infinite ends stay infinite).
     pub fn add(&mut self, a: f64, b: f64) {
-        let a = if a.is_finite() { a + MARGIN * a.abs().max(1e-300) } else { a };
-        let b = if b.is_finite() { b - MARGIN * b.abs() } else { b };
+        let a = if a.is_finite() {
+            a + MARGIN * a.abs().max(1e-300)
+        } else {
+            a
+        };
+        let b = if b.is_finite() {
+            b - MARGIN * b.abs()
+        } else {
+            b
+        };
         if !(a < b) {
             return;
         }
@@ -196,8 +204,14 @@ mod tests {
         assert!(e.contains(2.5));
         assert!(!e.contains(0.75));
         assert!(e.contains(-1.0));
-        assert_eq!(e.first_allowed(0.0, 10.0).map(|r| r > 0.49 && r < 0.51), Some(true));
-        assert_eq!(e.first_allowed(1.2, 10.0).map(|r| (r - 3.0).abs() < 1e-6), Some(true));
+        assert_eq!(
+            e.first_allowed(0.0, 10.0).map(|r| r > 0.49 && r < 0.51),
+            Some(true)
+        );
+        assert_eq!(
+            e.first_allowed(1.2, 10.0).map(|r| (r - 3.0).abs() < 1e-6),
+            Some(true)
+        );
         assert_eq!(e.first_allowed(1.2, 2.5), None);
     }
 

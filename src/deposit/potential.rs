@@ -115,8 +115,16 @@ impl Potential {
         let q = (r_max / r_min).powf(1.0 / nb as f64);
         let bins = (0..nb)
             .map(|i| Bin {
-                lo: if i == 0 { r_min } else { r_min * q.powi(i as i32) },
-                hi: if i + 1 == nb { r_max } else { r_min * q.powi(i as i32 + 1) },
+                lo: if i == 0 {
+                    r_min
+                } else {
+                    r_min * q.powi(i as i32)
+                },
+                hi: if i + 1 == nb {
+                    r_max
+                } else {
+                    r_min * q.powi(i as i32 + 1)
+                },
                 heap: BinaryHeap::new(),
             })
             .collect();
@@ -157,7 +165,9 @@ impl Potential {
 
     /// Place a disc of radius `r`; `rng` is drawn from only for a floor position.
     pub fn place(&mut self, r: f64, rng: &mut PackRng) -> Option<Placement> {
-        let placed = self.place_on_floor(r, rng).or_else(|| self.place_on_pair(r))?;
+        let placed = self
+            .place_on_floor(r, rng)
+            .or_else(|| self.place_on_pair(r))?;
         self.add(placed.disc);
         Some(placed)
     }
@@ -165,18 +175,19 @@ impl Potential {
     /// Free floor stretches `(from, to)` at radius `r` that are reachable, canonical pieces.
     fn floor_pieces(&self, r: f64) -> Vec<(f64, f64)> {
         let mut covered = Vec::new();
-        self.front
-            .for_each_in_rows(0.0, 2.0 * r + self.r_max, |e| {
-                if let Some(w) = circle::floor_exclusion(e.disc, r) {
-                    covered.push((e.disc.x - w, 2.0 * w));
-                }
-            });
+        self.front.for_each_in_rows(0.0, 2.0 * r + self.r_max, |e| {
+            if let Some(w) = circle::floor_exclusion(e.disc, r) {
+                covered.push((e.disc.x - w, 2.0 * w));
+            }
+        });
         let walker = Walker::new(&self.front, self.width, r, self.r_max);
         let mut visited = Vec::new();
         let gaps: Vec<(f64, f64)> = floor::circle_gaps(&mut covered, self.width)
             .into_iter()
             .filter(|&(a, b)| {
-                b > a && (self.front.is_empty() || walker.walk(Start::Floor { x: a }, &mut visited) == Reach::Outer)
+                b > a
+                    && (self.front.is_empty()
+                        || walker.walk(Start::Floor { x: a }, &mut visited) == Reach::Outer)
             })
             .collect();
         floor::canonical_pieces(&gaps, self.width)
@@ -197,7 +208,11 @@ impl Potential {
         }
         let x = floor::pick(&pieces, rng::uniform(rng))?;
         Some(Placement {
-            disc: Disc { x: self.wrap(x), y: r, r },
+            disc: Disc {
+                x: self.wrap(x),
+                y: r,
+                r,
+            },
             supports: [Some(Support::Floor), None],
         })
     }
@@ -228,8 +243,12 @@ impl Potential {
         let (tol, rr) = (self.tol, r);
         let (ja, kb) = (p.j, p.k);
         let mut blocker: Option<Entry> = None;
-        self.front
-            .any_in(site[0], r + self.r_max, site[1] - r - self.r_max, site[1] + r + self.r_max, |e| {
+        self.front.any_in(
+            site[0],
+            r + self.r_max,
+            site[1] - r - self.r_max,
+            site[1] + r + self.r_max,
+            |e| {
                 let big = e.disc.r + rr - tol;
                 let (dx, dy) = (e.disc.x - site[0], e.disc.y - site[1]);
                 let is_support = (e.id == ja && (e.disc.x - da.x).abs() < 1e-9)
@@ -240,10 +259,18 @@ impl Potential {
                 } else {
                     false
                 }
-            });
+            },
+        );
         if let Some(e) = blocker {
             let (r_lo, r_hi) = (self.r_min, self.r_max);
-            pairs::exclude_blocker(&mut self.pairs[slot as usize].excluded, da, db, e.disc, r_lo, r_hi);
+            pairs::exclude_blocker(
+                &mut self.pairs[slot as usize].excluded,
+                da,
+                db,
+                e.disc,
+                r_lo,
+                r_hi,
+            );
             return rekey(self.bin_key(slot, lo, hi));
         }
         let right = if da.x > db.x { (ja, da) } else { (kb, db) };
@@ -423,18 +450,19 @@ impl Potential {
         let big = disc.r + r;
         let c = [disc.x, disc.y];
         let mut covered = Vec::new();
-        self.front.for_each_near(disc.x, disc.y, big + self.r_max + r, |e| {
-            if e.id == m && (e.disc.x - disc.x).abs() < 1e-9 {
-                return;
-            }
-            let o = [e.disc.x, e.disc.y];
-            if let (Some(hi), Some(lo)) = (
-                circle::entry_angle(c, big, o, e.disc.r + r, circle::Turn::Clockwise),
-                circle::entry_angle(c, big, o, e.disc.r + r, circle::Turn::CounterClockwise),
-            ) {
-                covered.push((lo, hi - lo));
-            }
-        });
+        self.front
+            .for_each_near(disc.x, disc.y, big + self.r_max + r, |e| {
+                if e.id == m && (e.disc.x - disc.x).abs() < 1e-9 {
+                    return;
+                }
+                let o = [e.disc.x, e.disc.y];
+                if let (Some(hi), Some(lo)) = (
+                    circle::entry_angle(c, big, o, e.disc.r + r, circle::Turn::Clockwise),
+                    circle::entry_angle(c, big, o, e.disc.r + r, circle::Turn::CounterClockwise),
+                ) {
+                    covered.push((lo, hi - lo));
+                }
+            });
         if let (Some(a), Some(b)) = (
             circle::floor_entry_angle(c, big, r, circle::Turn::CounterClockwise),
             circle::floor_entry_angle(c, big, r, circle::Turn::Clockwise),
@@ -463,12 +491,13 @@ impl Potential {
         let d = self.discs[n as usize];
         let r = self.r_min;
         let mut queue = vec![n];
-        self.front.for_each_near(d.x, d.y, d.r + self.r_max + 2.0 * r, |e| {
-            let dist = (e.disc.x - d.x).hypot(e.disc.y - d.y);
-            if e.id != n && dist < d.r + e.disc.r + 2.0 * r {
-                queue.push(e.id);
-            }
-        });
+        self.front
+            .for_each_near(d.x, d.y, d.r + self.r_max + 2.0 * r, |e| {
+                let dist = (e.disc.x - d.x).hypot(e.disc.y - d.y);
+                if e.id != n && dist < d.r + e.disc.r + 2.0 * r {
+                    queue.push(e.id);
+                }
+            });
         queue.sort_unstable();
         queue.dedup();
         let mut checked: Vec<u32> = Vec::new();

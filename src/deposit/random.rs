@@ -28,8 +28,16 @@ pub struct RandomFall {
 
 #[derive(Clone, Copy)]
 enum Motion {
-    Fall { x: f64, from_y: f64, skip: Option<Entry> },
-    Roll { on: Entry, theta: f64, turn: Turn },
+    Fall {
+        x: f64,
+        from_y: f64,
+        skip: Option<Entry>,
+    },
+    Roll {
+        on: Entry,
+        theta: f64,
+        turn: Turn,
+    },
 }
 
 fn same(a: &Entry, b: &Entry) -> bool {
@@ -65,23 +73,28 @@ impl RandomFall {
         let reach = r + self.r_max;
         let mut best: Option<(Entry, f64)> = None;
         let limit = from_y + 1e-12 * (1.0 + from_y.abs().min(1e300));
-        self.grid.scan_down(x, reach, from_y.min(self.grid.top()) + reach, |e, row_top| {
-            let Some(e) = e else {
-                return best.is_some_and(|(_, y)| row_top + reach < y);
-            };
-            if skip.is_some_and(|s| same(&s, &e)) {
-                return false;
-            }
-            let big = e.disc.r + r;
-            let dx = x - e.disc.x;
-            if dx.abs() < big {
-                let cap = e.disc.y + (big * big - dx * dx).sqrt();
-                if cap <= limit && best.is_none_or(|(_, y)| cap > y) {
-                    best = Some((e, cap));
+        self.grid.scan_down(
+            x,
+            reach,
+            from_y.min(self.grid.top()) + reach,
+            |e, row_top| {
+                let Some(e) = e else {
+                    return best.is_some_and(|(_, y)| row_top + reach < y);
+                };
+                if skip.is_some_and(|s| same(&s, &e)) {
+                    return false;
                 }
-            }
-            false
-        });
+                let big = e.disc.r + r;
+                let dx = x - e.disc.x;
+                if dx.abs() < big {
+                    let cap = e.disc.y + (big * big - dx * dx).sqrt();
+                    if cap <= limit && best.is_none_or(|(_, y)| cap > y) {
+                        best = Some((e, cap));
+                    }
+                }
+                false
+            },
+        );
         best
     }
 
@@ -153,18 +166,21 @@ impl RandomFall {
         };
         let mut best = circle::sweep(theta, equator, turn);
         let mut hit: Option<Option<Entry>> = None;
-        self.grid.for_each_near(c[0], c[1], big + r + self.r_max, |e| {
-            if same(&e, &on) {
-                return;
-            }
-            if let Some(a) = circle::entry_angle(c, big, [e.disc.x, e.disc.y], e.disc.r + r, turn) {
-                let d = circle::sweep(theta, a, turn);
-                if d < best {
-                    best = d;
-                    hit = Some(Some(e));
+        self.grid
+            .for_each_near(c[0], c[1], big + r + self.r_max, |e| {
+                if same(&e, &on) {
+                    return;
                 }
-            }
-        });
+                if let Some(a) =
+                    circle::entry_angle(c, big, [e.disc.x, e.disc.y], e.disc.r + r, turn)
+                {
+                    let d = circle::sweep(theta, a, turn);
+                    if d < best {
+                        best = d;
+                        hit = Some(Some(e));
+                    }
+                }
+            });
         if let Some(a) = circle::floor_entry_angle(c, big, r, turn) {
             let d = circle::sweep(theta, a, turn);
             if d < best {
@@ -213,11 +229,17 @@ impl RandomFall {
                 let pc = [pivot.disc.x, pivot.disc.y];
                 let pbig = pivot.disc.r + r;
                 let theta = (q[1] - pc[1]).atan2(q[0] - pc[0]);
-                let into_other = circle::entry_angle(pc, pbig, [other.disc.x, other.disc.y], other.disc.r + r, turn)
-                    .is_some_and(|a| {
-                        let d = circle::sweep(theta, a, turn);
-                        d < 1e-9 || d > 2.0 * PI - 1e-9
-                    });
+                let into_other = circle::entry_angle(
+                    pc,
+                    pbig,
+                    [other.disc.x, other.disc.y],
+                    other.disc.r + r,
+                    turn,
+                )
+                .is_some_and(|a| {
+                    let d = circle::sweep(theta, a, turn);
+                    d < 1e-9 || d > 2.0 * PI - 1e-9
+                });
                 if into_other {
                     self.wedged += 1;
                     return Err((q, supports));

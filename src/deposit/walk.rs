@@ -78,16 +78,18 @@ impl<'a> Walker<'a> {
     /// disc `own` at image `own_disc`, on which `p` lies).
     pub fn free_up(&self, p: [f64; 2], own: Option<(u32, Disc)>) -> bool {
         let r = self.r;
-        !self.grid.any_above(p[0], self.reach, p[1] - self.reach, |e| {
-            if let Some((id, d)) = own {
-                if same(&e, id, &d) {
-                    return false;
+        !self
+            .grid
+            .any_above(p[0], self.reach, p[1] - self.reach, |e| {
+                if let Some((id, d)) = own {
+                    if same(&e, id, &d) {
+                        return false;
+                    }
                 }
-            }
-            let big = e.disc.r + r;
-            let dx = e.disc.x - p[0];
-            dx.abs() < big && e.disc.y + (big * big - dx * dx).sqrt() > p[1]
-        })
+                let big = e.disc.r + r;
+                let dx = e.disc.x - p[0];
+                dx.abs() < big && e.disc.y + (big * big - dx * dx).sqrt() > p[1]
+            })
     }
 
     /// Whether some abscissa of `[xa, xb]` on the floor line has a free upward ray.
@@ -156,7 +158,8 @@ impl<'a> Walker<'a> {
                             return;
                         }
                         let o = [e.disc.x, e.disc.y];
-                        if let Some(a) = circle::entry_angle(c, big, o, e.disc.r + r, Turn::Clockwise)
+                        if let Some(a) =
+                            circle::entry_angle(c, big, o, e.disc.r + r, Turn::Clockwise)
                         {
                             let d = circle::sweep(theta, a, Turn::Clockwise);
                             if d < best {
@@ -226,7 +229,9 @@ impl<'a> Walker<'a> {
                 }
             }
             let x = match pos {
-                Start::Circle { disc, theta, .. } => circle::at([disc.x, disc.y], disc.r + r, theta)[0],
+                Start::Circle { disc, theta, .. } => {
+                    circle::at([disc.x, disc.y], disc.r + r, theta)[0]
+                }
                 Start::Floor { x } => x,
             };
             if (x - x0).abs() > self.width + 2.0 * self.reach {

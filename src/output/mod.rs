@@ -3,7 +3,7 @@
 
 pub mod atomic;
 pub mod domain_plot;
-mod fonts;
+pub(crate) mod fonts;
 pub mod particles_csv;
 pub mod snapshot;
 
