@@ -353,3 +353,6 @@ pub fn run(plan: &Plan, out: &Path, options: RunOptions) -> Result<Summary, Swee
         wall_s: started.elapsed().as_secs_f64(),
     })
 }
+
+#[cfg(test)]
+mod tests;
