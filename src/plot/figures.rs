@@ -221,7 +221,7 @@ pub fn fig06(study: &Study, out: &Path) -> Result<Vec<PathBuf>, PlotError> {
             ..PsdParams::default()
         };
         let rows = accessible_domain(&base, &a, &b, &limits)?;
-        let stem = out_stem(out, &format!("fig06_s{span}"));
+        let stem = out_stem(out, &format!("fig06_s{:03.0}", span * 100.0));
         let (svg, png) = (stem.with_extension("svg"), stem.with_extension("png"));
         domain_plot::write(&rows, &a, &b, &limits, span, &svg, &png)?;
         files.extend([svg, png]);
@@ -774,11 +774,13 @@ fn draw_snapshots<DB: DrawingBackend>(
         let chart = ChartBuilder::on(area)
             .caption(title, ("sans-serif", 18))
             .margin(8)
+            .margin_top(if by_contacts { 40 } else { 20 })
             .build_cartesian_2d(0.0..side, 0.0..side)
             .map_err(|e| err(&e))?;
         let plot = chart.plotting_area();
         let scale = f64::from(plot.dim_in_pixel().0) / side;
-        for d in &snap.discs {
+        let inside = |v: f64| (0.0..=side).contains(&v);
+        for d in snap.discs.iter().filter(|d| inside(d[0]) && inside(d[1])) {
             let (r, g, b) = if by_contacts {
                 crate::output::snapshot::contact_colour(d[3] as u32)
             } else {
@@ -798,11 +800,11 @@ fn draw_snapshots<DB: DrawingBackend>(
                 };
                 let x = 10 + 60 * k as i32;
                 area.draw(&Rectangle::new(
-                    [(x, 30), (x + 14, 44)],
+                    [(x, 26), (x + 14, 40)],
                     RGBColor(r, g, b).filled(),
                 ))
                 .map_err(|e| err(&e))?;
-                area.draw(&Text::new(label, (x + 18, 30), ("sans-serif", 14)))
+                area.draw(&Text::new(label, (x + 18, 26), ("sans-serif", 14)))
                     .map_err(|e| err(&e))?;
             }
         }

@@ -244,3 +244,117 @@ pub fn plot_all(study: &Study, out: &Path) -> Result<Vec<Written>, PlotError> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::deposit::PackSpec;
+    use crate::psd::PsdParams;
+    use crate::sweep::results::P_K_COLUMNS;
+
+    fn row(protocol: Protocol, span: f64, width: f64, seed: u64, rho: f64) -> Row {
+        let mut p_k = [0.0; P_K_COLUMNS];
+        p_k[4] = 1.0;
+        Row {
+            spec: PackSpec {
+                psd: PsdParams {
+                    span,
+                    ..PsdParams::default()
+                },
+                protocol,
+                width,
+                seed,
+            },
+            n_particles: 100,
+            deposit_s: 1.0,
+            describe_s: 0.1,
+            scalars: Some(Scalars {
+                solid_fraction: rho,
+                coordination: 4.0,
+                anisotropy: 0.1,
+                anisotropy_half: 0.8,
+                psi4: 0.5,
+                psi6: 0.1,
+                contact_distance_ratio: 1.0,
+                n_contacts: 200,
+                window: [2.0, 20.0],
+                c_u_analytic: 1.5,
+                c_u_sample: Some(1.4),
+                p_k,
+            }),
+            error: None,
+        }
+    }
+
+    #[test]
+    fn stats_are_mean_min_max_per_x() {
+        let s = stats([(0.5, 1.0), (0.1, 2.0), (0.5, 3.0), (0.1, f64::NAN)].into_iter());
+        assert_eq!(
+            s,
+            vec![
+                Stat {
+                    x: 0.1,
+                    mean: 2.0,
+                    lo: 2.0,
+                    hi: 2.0
+                },
+                Stat {
+                    x: 0.5,
+                    mean: 2.0,
+                    lo: 1.0,
+                    hi: 3.0
+                },
+            ]
+        );
+    }
+
+    #[test]
+    fn figures_from_fixed_rows() {
+        let mut rows = Vec::new();
+        for (k, span) in [0.02, 0.5, 0.97].into_iter().enumerate() {
+            for seed in [1, 2] {
+                let rho = 0.82 + 0.03 * k as f64 + 0.001 * seed as f64;
+                rows.push(row(Protocol::Potential, span, 100.0, seed, rho));
+                rows.push(row(Protocol::Random, span, 100.0, seed, rho - 0.02));
+            }
+        }
+        for w in [10.0, 30.0] {
+            rows.push(row(Protocol::Potential, 0.97, w, 1, 0.88 + w / 1000.0));
+        }
+        let study = Study {
+            rows,
+            ..Study::default()
+        };
+        let reference = reference_sampling(&study).unwrap();
+        assert_eq!(reference.width(), 100.0);
+        assert_eq!(
+            span_rows(&study, reference, Protocol::Random, 1.0, 1.0).count(),
+            6
+        );
+        let dir = tempfile::tempdir().unwrap();
+        for (name, f) in [
+            (
+                "fig09",
+                figures::fig09 as fn(&Study, &Path) -> Result<Vec<PathBuf>, PlotError>,
+            ),
+            ("fig05", figures::fig05),
+            ("fig18", figures::fig18),
+        ] {
+            let files = f(&study, dir.path()).unwrap();
+            assert_eq!(files.len(), 2, "{name}");
+            let svg = std::fs::read_to_string(&files[0]).unwrap();
+            assert!(svg.contains("<svg") && svg.contains("paper"), "{name}");
+            assert_eq!(&std::fs::read(&files[1]).unwrap()[..4], b"\x89PNG");
+        }
+        // No curves and no snapshots in this study: those figures write nothing.
+        assert!(figures::fig13(&study, dir.path()).unwrap().is_empty());
+        assert!(figures::fig11(&study, dir.path()).unwrap().is_empty());
+        let c_u = figures::c_u_curve(1.0, 1.0, 100);
+        assert!(
+            (c_u.last().unwrap().mean - 6.0).abs() < 0.3,
+            "{:?}",
+            c_u.last()
+        );
+        assert_eq!(c_u[0].mean, 1.0);
+    }
+}

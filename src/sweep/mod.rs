@@ -266,7 +266,7 @@ pub fn run(plan: &Plan, out: &Path, options: RunOptions) -> Result<Summary, Swee
         .filter(|r| !done.contains(&run_key(&r.spec)))
         .collect();
     // Largest first, so that the last depositions to finish are short ones.
-    pending.sort_by(|a, b| b.n_particles.cmp(&a.n_particles));
+    pending.sort_by_key(|r| std::cmp::Reverse(r.n_particles));
     let already_done = plan.runs.len() - pending.len();
     let total_discs: u64 = pending.iter().map(|r| r.n_particles).sum();
     let bar = if options.progress {

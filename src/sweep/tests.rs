@@ -21,35 +21,89 @@ fn every_refusal_names_its_key() {
         ("seeds = [1, 1]\n[[points]]\nspan = 0.5\n", "seeds[1]"),
         ("seeds = [1, 2]\npoints = []\n", "points"),
         ("seeds = [1, 2]\n[[points]]\na = 1\n", "points[0].span"),
-        ("seeds = [1, 2]\n[[points]]\nspan = 0.5\n[[points]]\nspan = [0.2, 1.0]\n", "points[1].span"),
-        ("seeds = [1, 2]\n[[points]]\nspan = -0.1\n", "points[0].span"),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = 0.5\n[[points]]\nspan = [0.2, 1.0]\n",
+            "points[1].span",
+        ),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = -0.1\n",
+            "points[0].span",
+        ),
         ("seeds = [1, 2]\n[[points]]\nspan = []\n", "points[0].span"),
-        ("seeds = [1, 2]\n[[points]]\nspan = 0.5\na = 0\n", "points[0].a"),
-        ("seeds = [1, 2]\n[[points]]\nspan = 0.5\nb = [1, -2]\n", "points[0].b"),
-        ("seeds = [1, 2]\n[[points]]\nspan = 0.5\nclasses = 0\n", "points[0].classes"),
-        ("seeds = [1, 2]\n[[points]]\nspan = 0.5\nwidth = 1\n", "points[0].width"),
-        ("seeds = [1, 2]\n[[points]]\nspan = 0.5\nn-min = 0\n", "points[0].n-min"),
-        ("seeds = [1, 2]\n[[points]]\nspan = 0.5\nn-min = 200\nn-max = 100\n", "points[0].n-min"),
-        ("seeds = [1, 2]\n[[points]]\nspan = 0.5\nper-class-min = 0\n", "points[0].per-class-min"),
-        ("seeds = [1, 2]\n[[points]]\nspan = { from = 0.1, to = 0.9, steps = 1 }\n", "points[0].span.steps"),
-        ("seeds = [1, 2]\n[[points]]\nspan = { from = 0.9, to = 0.1, steps = 3 }\n", "points[0].span.to"),
-        ("seeds = [1, 2]\n[defaults]\nwidth = 0.5\n[[points]]\nspan = 0.5\n", "points[0].width"),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = 0.5\na = 0\n",
+            "points[0].a",
+        ),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = 0.5\nb = [1, -2]\n",
+            "points[0].b",
+        ),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = 0.5\nclasses = 0\n",
+            "points[0].classes",
+        ),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = 0.5\nwidth = 1\n",
+            "points[0].width",
+        ),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = 0.5\nn-min = 0\n",
+            "points[0].n-min",
+        ),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = 0.5\nn-min = 200\nn-max = 100\n",
+            "points[0].n-min",
+        ),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = 0.5\nper-class-min = 0\n",
+            "points[0].per-class-min",
+        ),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = { from = 0.1, to = 0.9, steps = 1 }\n",
+            "points[0].span.steps",
+        ),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = { from = 0.9, to = 0.1, steps = 3 }\n",
+            "points[0].span.to",
+        ),
+        (
+            "seeds = [1, 2]\n[defaults]\nwidth = 0.5\n[[points]]\nspan = 0.5\n",
+            "points[0].width",
+        ),
     ];
     for (text, key) in cases {
         let msg = refusal(text);
-        assert!(msg.starts_with(&format!("invalid {key} = ")), "{key}: {msg}");
+        assert!(
+            msg.starts_with(&format!("invalid {key} = ")),
+            "{key}: {msg}"
+        );
     }
     for (text, word) in [
-        ("seeds = [1, 2]\n[[points]]\nspan = 0.5\ncolour = 3\n", "colour"),
-        ("seeds = [1, 2]\nextra = 1\n[[points]]\nspan = 0.5\n", "extra"),
-        ("seeds = [1, 2]\n[[points]]\nspan = 0.5\nprotocol = \"magic\"\n", "magic"),
-        ("seeds = [1, 2]\n[[points]]\nspan = { from = 0.1, to = 0.9, steps = 3, by = 2 }\n", "span"),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = 0.5\ncolour = 3\n",
+            "colour",
+        ),
+        (
+            "seeds = [1, 2]\nextra = 1\n[[points]]\nspan = 0.5\n",
+            "extra",
+        ),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = 0.5\nprotocol = \"magic\"\n",
+            "magic",
+        ),
+        (
+            "seeds = [1, 2]\n[[points]]\nspan = { from = 0.1, to = 0.9, steps = 3, by = 2 }\n",
+            "span",
+        ),
     ] {
         let msg = refusal(text);
         assert!(msg.contains(word), "{word}: {msg}");
     }
     let msg = refusal("seeds = [1, 2]\n[[points]]\nspan = 0.97\nb = 3\n");
-    assert!(msg.contains("points[0]") && msg.contains("3506400"), "{msg}");
+    assert!(
+        msg.contains("points[0]") && msg.contains("3506400"),
+        "{msg}"
+    );
     let plan = SweepConfig::parse(
         "seeds = [1, 2]\n[[points]]\nspan = [0.5, 0.97]\nb = 3\nskip-inaccessible = true\n",
     )
@@ -78,11 +132,21 @@ span = 0.21
 "#;
     let plan = SweepConfig::parse(text).unwrap().plan().unwrap();
     assert_eq!(plan.runs.len(), 6 * 2 * 2 + 2 * 2);
-    let spans: Vec<f64> = plan.runs.iter().step_by(4).take(6).map(|r| r.spec.psd.span).collect();
+    let spans: Vec<f64> = plan
+        .runs
+        .iter()
+        .step_by(4)
+        .take(6)
+        .map(|r| r.spec.psd.span)
+        .collect();
     assert_eq!(spans, [0.02, 0.21, 0.4, 0.59, 0.78, 0.97]);
     assert!(plan.runs.iter().all(|r| r.spec.psd.n_min == 500));
     assert_eq!(plan.runs.iter().filter(|r| r.snapshot).count(), 12);
-    assert!(plan.runs.iter().filter(|r| r.snapshot).all(|r| r.spec.seed == 7));
+    assert!(plan
+        .runs
+        .iter()
+        .filter(|r| r.snapshot)
+        .all(|r| r.spec.seed == 7));
 }
 
 #[test]
@@ -215,11 +279,17 @@ fn tiny_sweep_resumes_without_redoing() {
 
     let figs = dir.path().join("figures");
     let written = plot_all(&study, &figs).unwrap();
-    for name in ["fig06", "fig07", "fig09", "fig11", "fig13", "fig15", "fig17", "fig18", "fig20"] {
+    for name in [
+        "fig06", "fig07", "fig09", "fig11", "fig13", "fig15", "fig17", "fig18", "fig20",
+    ] {
         let w = written.iter().find(|w| w.figure == name).unwrap();
         assert!(!w.files.is_empty(), "{name} not drawn");
         for f in &w.files {
-            assert!(std::fs::metadata(f).unwrap().len() > 1000, "{}", f.display());
+            assert!(
+                std::fs::metadata(f).unwrap().len() > 1000,
+                "{}",
+                f.display()
+            );
         }
     }
 }
