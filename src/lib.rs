@@ -13,9 +13,11 @@ pub mod geometry;
 pub mod msgs;
 pub mod node;
 pub mod output;
+pub mod plot;
 pub mod psd;
 #[cfg(feature = "mcap")]
 pub mod record;
 pub mod rng;
+pub mod sweep;
 pub mod transport;
 pub mod validate;

@@ -8,12 +8,14 @@ pub mod bag;
 #[cfg(feature = "zenoh")]
 pub mod echo;
 pub mod node;
+pub mod plot;
 pub mod psd;
 pub mod psd_args;
 #[cfg(all(feature = "zenoh", feature = "mcap"))]
 pub mod replay;
 #[cfg(feature = "zenoh")]
 pub mod request;
+pub mod sweep;
 #[cfg(feature = "zenoh")]
 pub mod tool;
 
@@ -53,6 +55,10 @@ pub enum Command {
     /// Republish a recording on zenoh with its recorded timing.
     #[cfg(all(feature = "zenoh", feature = "mcap"))]
     Replay(replay::Args),
+    /// Run a parameter sweep from a TOML config (resumable): results.csv, curves.jsonl.
+    Sweep(sweep::Args),
+    /// Draw the paper's figures (SVG and PNG) from a sweep's output directory.
+    Plot(plot::Args),
 }
 
 /// Run the parsed command line; returns the process exit code.
@@ -71,6 +77,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bag(args) => bag::run(args),
         #[cfg(all(feature = "zenoh", feature = "mcap"))]
         Command::Replay(args) => replay::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Plot(args) => plot::run(args),
     }
 }
 
@@ -87,6 +95,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
     let bad_input = e.chain().any(|c| {
         c.downcast_ref::<crate::validate::ParamError>().is_some()
             || c.downcast_ref::<crate::psd::PsdError>().is_some()
+            || c.downcast_ref::<crate::sweep::ConfigError>().is_some()
             || c.downcast_ref::<clap::Error>().is_some()
             || matches!(
                 c.downcast_ref::<crate::deposit::DepositError>(),
