@@ -3,7 +3,7 @@
 //! the SPEC's rule, recorded supports touching, and the same seed giving bit-identical output.
 
 use polypack::deposit::circle::{contact_point, entry_angle, is_stable, sweep, Turn};
-use polypack::deposit::{Deposition, DepositError, Protocol};
+use polypack::deposit::{DepositError, Deposition, Protocol};
 use polypack::geometry::{Disc, Particle, PeriodicBox, Support};
 use polypack::psd::{Psd, PsdParams, Spacing};
 use polypack::rng;
@@ -56,9 +56,20 @@ fn wedged(p: [f64; 2], r: f64, a: Disc, b: Disc) -> bool {
         (None, Some(_)) => (b, a),
         (None, None) => return false,
     };
-    let turn = if p[0] > pivot.x { Turn::Clockwise } else { Turn::CounterClockwise };
+    let turn = if p[0] > pivot.x {
+        Turn::Clockwise
+    } else {
+        Turn::CounterClockwise
+    };
     let theta = (p[1] - pivot.y).atan2(p[0] - pivot.x);
-    entry_angle([pivot.x, pivot.y], pivot.r + r, [other.x, other.y], other.r + r, turn).is_some_and(|e| {
+    entry_angle(
+        [pivot.x, pivot.y],
+        pivot.r + r,
+        [other.x, other.y],
+        other.r + r,
+        turn,
+    )
+    .is_some_and(|e| {
         let d = sweep(theta, e, turn);
         !(1e-9..=std::f64::consts::TAU - 1e-9).contains(&d)
     })
@@ -66,7 +77,10 @@ fn wedged(p: [f64; 2], r: f64, a: Disc, b: Disc) -> bool {
 
 fn check(particles: &[Particle], width: f64, allow_wedged: bool) -> Result<(), TestCaseError> {
     let bx = PeriodicBox::new(width);
-    let d_min = particles.iter().map(|p| p.diameter).fold(f64::INFINITY, f64::min);
+    let d_min = particles
+        .iter()
+        .map(|p| p.diameter)
+        .fold(f64::INFINITY, f64::min);
     let tol = 1e-9 * d_min;
     for (i, p) in particles.iter().enumerate() {
         let r = 0.5 * p.diameter;
@@ -84,17 +98,29 @@ fn check(particles: &[Particle], width: f64, allow_wedged: bool) -> Result<(), T
             ((d.x - p.x).hypot(d.y - p.y) - r - d.r).abs() <= 1e-9 * (r + d.r)
         };
         match p.supports {
-            [Some(Support::Floor), None] => prop_assert!(p.y == r, "disc {i} on the floor at y = {}", p.y),
+            [Some(Support::Floor), None] => {
+                prop_assert!(p.y == r, "disc {i} on the floor at y = {}", p.y)
+            }
             [Some(Support::Disc(j)), Some(Support::Floor)] => {
                 let s = &particles[j as usize];
-                prop_assert!(j < i as u32 && p.y == r && touching(s), "disc {i} on floor and {j}");
+                prop_assert!(
+                    j < i as u32 && p.y == r && touching(s),
+                    "disc {i} on floor and {j}"
+                );
             }
             [Some(Support::Disc(j)), Some(Support::Disc(k))] => {
-                prop_assert!(j < i as u32 && k < i as u32, "disc {i} supported by later discs");
+                prop_assert!(
+                    j < i as u32 && k < i as u32,
+                    "disc {i} supported by later discs"
+                );
                 let (sj, sk) = (&particles[j as usize], &particles[k as usize]);
-                prop_assert!(touching(sj) && touching(sk), "disc {i}: supports {j}, {k} not touching");
+                prop_assert!(
+                    touching(sj) && touching(sk),
+                    "disc {i}: supports {j}, {k} not touching"
+                );
                 let (a, b) = (image(bx, p, sj), image(bx, p, sk));
-                let ok = is_stable([p.x, p.y], a, b) || (allow_wedged && wedged([p.x, p.y], r, a, b));
+                let ok =
+                    is_stable([p.x, p.y], a, b) || (allow_wedged && wedged([p.x, p.y], r, a, b));
                 prop_assert!(ok, "disc {i} unstable on {j}, {k}");
             }
             other => prop_assert!(false, "disc {i}: unexpected supports {other:?}"),

@@ -1,13 +1,13 @@
 //! The `polypack` command line: one subcommand per file of this folder.
 
-pub mod bench;
-pub mod domain;
-pub mod pack;
 #[cfg(feature = "mcap")]
 pub mod bag;
+pub mod bench;
+pub mod domain;
 #[cfg(feature = "zenoh")]
 pub mod echo;
 pub mod node;
+pub mod pack;
 pub mod plot;
 pub mod psd;
 pub mod psd_args;
@@ -85,7 +85,11 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 /// Create the output directory `dir` and check it is writable; the error names `out`.
 pub fn prepare_out(dir: &std::path::Path) -> Result<(), crate::validate::ParamError> {
     crate::output::atomic::ensure_dir(dir).map_err(|e| {
-        crate::validate::ParamError::new("out", dir.display(), format!("a writable directory ({e})"))
+        crate::validate::ParamError::new(
+            "out",
+            dir.display(),
+            format!("a writable directory ({e})"),
+        )
     })
 }
 

@@ -99,7 +99,13 @@ impl Level {
         false
     }
 
-    fn any_rect(&self, x: [f64; 2], y: [f64; 2], extra: f64, f: &mut impl FnMut(Entry) -> bool) -> bool {
+    fn any_rect(
+        &self,
+        x: [f64; 2],
+        y: [f64; 2],
+        extra: f64,
+        f: &mut impl FnMut(Entry) -> bool,
+    ) -> bool {
         let m = extra + self.r_max;
         if self.top_row < 0 || y[1] + m < 0.0 {
             return false;
@@ -123,7 +129,9 @@ impl Grid {
     /// An empty grid over a box of width `width` for discs with radii in `[r_min, r_max]`.
     pub fn new(width: f64, r_min: f64, r_max: f64) -> Self {
         let n = ((r_max / r_min.max(r_max * 1e-6)).log2().floor() as usize + 1).min(24);
-        let levels = (0..n).map(|k| Level::new(width, r_max / (1u64 << k) as f64)).collect();
+        let levels = (0..n)
+            .map(|k| Level::new(width, r_max / (1u64 << k) as f64))
+            .collect();
         Self {
             levels,
             r_max,
@@ -176,7 +184,13 @@ impl Grid {
     /// Call `f` for every image of every disc whose centre lies within `extra` plus its own
     /// radius of the rectangle `x × y` (and possibly a little beyond: callers test exact
     /// distances), until `f` returns `true`; returns whether it did.
-    pub fn any_rect(&self, x: [f64; 2], y: [f64; 2], extra: f64, mut f: impl FnMut(Entry) -> bool) -> bool {
+    pub fn any_rect(
+        &self,
+        x: [f64; 2],
+        y: [f64; 2],
+        extra: f64,
+        mut f: impl FnMut(Entry) -> bool,
+    ) -> bool {
         self.levels.iter().any(|l| l.any_rect(x, y, extra, &mut f))
     }
 
@@ -219,7 +233,13 @@ impl Grid {
     /// the columns within `extra` plus the level's largest radius of `x`: `f(None, bound)` at the
     /// start of each row, where `bound` is the highest any disc top of that row can reach
     /// (return `true` to stop that level), then `f(Some(image), bound)` for each disc of it.
-    pub fn scan_down(&self, x: f64, extra: f64, y_hi: f64, mut f: impl FnMut(Option<Entry>, f64) -> bool) {
+    pub fn scan_down(
+        &self,
+        x: f64,
+        extra: f64,
+        y_hi: f64,
+        mut f: impl FnMut(Option<Entry>, f64) -> bool,
+    ) {
         for l in &self.levels {
             if l.top_row < 0 {
                 continue;
@@ -248,24 +268,52 @@ mod tests {
     #[test]
     fn images_across_the_periodic_edge() {
         let mut g = Grid::new(10.0, 0.5, 0.5);
-        g.insert(0, Disc { x: 0.2, y: 0.5, r: 0.5 });
-        g.insert(1, Disc { x: 9.9, y: 0.5, r: 0.5 });
+        g.insert(
+            0,
+            Disc {
+                x: 0.2,
+                y: 0.5,
+                r: 0.5,
+            },
+        );
+        g.insert(
+            1,
+            Disc {
+                x: 9.9,
+                y: 0.5,
+                r: 0.5,
+            },
+        );
         let mut seen = Vec::new();
         g.for_each_near(10.0, 0.5, 0.0, |e| {
             if (e.disc.x - 10.0).abs() <= 0.5 {
                 seen.push((e.id, e.disc.x));
             }
         });
-        seen.sort_by(|a, b| a.0.cmp(&b.0));
+        seen.sort_by_key(|a| a.0);
         assert_eq!(seen, vec![(0, 10.2), (1, 9.9)]);
-        assert!(g.remove(1, Disc { x: 9.9, y: 0.5, r: 0.5 }));
+        assert!(g.remove(
+            1,
+            Disc {
+                x: 9.9,
+                y: 0.5,
+                r: 0.5
+            }
+        ));
         assert_eq!(g.len(), 1);
     }
 
     #[test]
     fn narrow_box_reports_every_image() {
         let mut g = Grid::new(2.0, 0.5, 0.5);
-        g.insert(0, Disc { x: 0.5, y: 0.5, r: 0.5 });
+        g.insert(
+            0,
+            Disc {
+                x: 0.5,
+                y: 0.5,
+                r: 0.5,
+            },
+        );
         let mut xs = Vec::new();
         g.for_each_near(1.0, 0.5, 1.9, |e| xs.push(e.disc.x));
         xs.sort_by(f64::total_cmp);
@@ -275,14 +323,49 @@ mod tests {
     #[test]
     fn small_and_large_discs_live_on_their_levels() {
         let mut g = Grid::new(100.0, 0.01, 0.5);
-        g.insert(0, Disc { x: 50.0, y: 0.5, r: 0.5 });
-        g.insert(1, Disc { x: 50.6, y: 0.02, r: 0.02 });
-        g.insert(2, Disc { x: 53.0, y: 0.02, r: 0.02 });
+        g.insert(
+            0,
+            Disc {
+                x: 50.0,
+                y: 0.5,
+                r: 0.5,
+            },
+        );
+        g.insert(
+            1,
+            Disc {
+                x: 50.6,
+                y: 0.02,
+                r: 0.02,
+            },
+        );
+        g.insert(
+            2,
+            Disc {
+                x: 53.0,
+                y: 0.02,
+                r: 0.02,
+            },
+        );
         let mut near = Vec::new();
         g.for_each_near(50.6, 0.02, 0.05, |e| near.push(e.id));
         near.sort_unstable();
         assert!(near.contains(&0) && near.contains(&1) && !near.contains(&2));
-        assert!(g.remove(2, Disc { x: 53.0, y: 0.02, r: 0.02 }));
-        assert!(!g.remove(2, Disc { x: 53.0, y: 0.02, r: 0.02 }));
+        assert!(g.remove(
+            2,
+            Disc {
+                x: 53.0,
+                y: 0.02,
+                r: 0.02
+            }
+        ));
+        assert!(!g.remove(
+            2,
+            Disc {
+                x: 53.0,
+                y: 0.02,
+                r: 0.02
+            }
+        ));
     }
 }

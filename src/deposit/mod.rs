@@ -132,7 +132,12 @@ impl Deposition {
 
     /// A deposition of the given diameters, in this order, in a box of absolute width
     /// `width` (which must be at least twice the largest diameter), drawing from `rng`.
-    pub fn with_diameters(protocol: Protocol, width: f64, diameters: Vec<f64>, rng: PackRng) -> Self {
+    pub fn with_diameters(
+        protocol: Protocol,
+        width: f64,
+        diameters: Vec<f64>,
+        rng: PackRng,
+    ) -> Self {
         let r_max = 0.5 * diameters.iter().copied().fold(0.0, f64::max);
         let r_min = 0.5 * diameters.iter().copied().fold(f64::INFINITY, f64::min);
         let engine = match protocol {

@@ -59,7 +59,7 @@ impl Excluded {
         } else {
             b
         };
-        if !(a < b) {
+        if a.partial_cmp(&b) != Some(std::cmp::Ordering::Less) {
             return;
         }
         let (mut lo, mut hi) = (a, b);

@@ -118,8 +118,16 @@ impl Potential {
         let q = (r_max / r_min).powf(1.0 / nb as f64);
         let bins = (0..nb)
             .map(|i| Bin {
-                lo: if i == 0 { r_min } else { r_min * q.powi(i as i32) },
-                hi: if i + 1 == nb { r_max } else { r_min * q.powi(i as i32 + 1) },
+                lo: if i == 0 {
+                    r_min
+                } else {
+                    r_min * q.powi(i as i32)
+                },
+                hi: if i + 1 == nb {
+                    r_max
+                } else {
+                    r_min * q.powi(i as i32 + 1)
+                },
                 heap: BinaryHeap::new(),
             })
             .collect();
@@ -161,7 +169,9 @@ impl Potential {
 
     /// Place a disc of radius `r`; `rng` is drawn from only for a floor position.
     pub fn place(&mut self, r: f64, rng: &mut PackRng) -> Option<Placement> {
-        let placed = self.place_on_floor(r, rng).or_else(|| self.place_on_pair(r))?;
+        let placed = self
+            .place_on_floor(r, rng)
+            .or_else(|| self.place_on_pair(r))?;
         self.add(placed.disc);
         Some(placed)
     }
@@ -182,12 +192,11 @@ impl Potential {
     /// Free floor stretches `(from, to)` at radius `r` that are reachable, canonical pieces.
     fn floor_pieces(&mut self, r: f64) -> Vec<(f64, f64)> {
         let mut covered = Vec::new();
-        self.front
-            .for_each_in_band(0.0, r, r, |e| {
-                if let Some(w) = circle::floor_exclusion(e.disc, r) {
-                    covered.push((e.disc.x - w, 2.0 * w));
-                }
-            });
+        self.front.for_each_in_band(0.0, r, r, |e| {
+            if let Some(w) = circle::floor_exclusion(e.disc, r) {
+                covered.push((e.disc.x - w, 2.0 * w));
+            }
+        });
         let walker = Walker::new(&self.front, self.width, r, self.r_max);
         let mut visited = Vec::new();
         let mut dead = Vec::new();
@@ -228,7 +237,11 @@ impl Potential {
         }
         let x = floor::pick(&pieces, rng::uniform(rng))?;
         Some(Placement {
-            disc: Disc { x: self.wrap(x), y: r, r },
+            disc: Disc {
+                x: self.wrap(x),
+                y: r,
+                r,
+            },
             supports: [Some(Support::Floor), None],
         })
     }
@@ -259,22 +272,28 @@ impl Potential {
         let (tol, rr) = (self.tol, r);
         let (ja, kb) = (p.j, p.k);
         let mut blocker: Option<Entry> = None;
-        self.front
-            .any_near(site[0], site[1], r, |e| {
-                let big = e.disc.r + rr - tol;
-                let (dx, dy) = (e.disc.x - site[0], e.disc.y - site[1]);
-                let is_support = (e.id == ja && (e.disc.x - da.x).abs() < 1e-9)
-                    || (e.id == kb && (e.disc.x - db.x).abs() < 1e-9);
-                if !is_support && dx * dx + dy * dy < big * big {
-                    blocker = Some(e);
-                    true
-                } else {
-                    false
-                }
-            });
+        self.front.any_near(site[0], site[1], r, |e| {
+            let big = e.disc.r + rr - tol;
+            let (dx, dy) = (e.disc.x - site[0], e.disc.y - site[1]);
+            let is_support = (e.id == ja && (e.disc.x - da.x).abs() < 1e-9)
+                || (e.id == kb && (e.disc.x - db.x).abs() < 1e-9);
+            if !is_support && dx * dx + dy * dy < big * big {
+                blocker = Some(e);
+                true
+            } else {
+                false
+            }
+        });
         if let Some(e) = blocker {
             let (r_lo, r_hi) = (self.r_min, self.r_max);
-            pairs::exclude_blocker(&mut self.pairs[slot as usize].excluded, da, db, e.disc, r_lo, r_hi);
+            pairs::exclude_blocker(
+                &mut self.pairs[slot as usize].excluded,
+                da,
+                db,
+                e.disc,
+                r_lo,
+                r_hi,
+            );
             return rekey(self.bin_key(slot, lo, hi));
         }
         let right = if da.x > db.x { (ja, da) } else { (kb, db) };
@@ -372,13 +391,14 @@ impl Potential {
         self.in_front.push(true);
         self.front.insert(n, disc);
         let mut partners = Vec::new();
-        self.front.for_each_near(disc.x, disc.y, disc.r + 2.0 * self.r_max, |e| {
-            let shift = ((e.disc.x - self.discs[e.id as usize].x) / self.width).round() as i8;
-            let d = (e.disc.x - disc.x).hypot(e.disc.y - disc.y);
-            if d < disc.r + e.disc.r + 2.0 * self.r_max && !(e.id == n && shift <= 0) {
-                partners.push((e.id, shift));
-            }
-        });
+        self.front
+            .for_each_near(disc.x, disc.y, disc.r + 2.0 * self.r_max, |e| {
+                let shift = ((e.disc.x - self.discs[e.id as usize].x) / self.width).round() as i8;
+                let d = (e.disc.x - disc.x).hypot(e.disc.y - disc.y);
+                if d < disc.r + e.disc.r + 2.0 * self.r_max && !(e.id == n && shift <= 0) {
+                    partners.push((e.id, shift));
+                }
+            });
         for (m, shift) in partners {
             let (j, k, shift) = if m < n { (m, n, -shift) } else { (n, m, shift) };
             self.new_pair(j, k, shift);
@@ -483,7 +503,11 @@ impl Potential {
         }
         // Upper arcs first: they are the likely ones to face the open top, and a walk from an
         // arc under the bed may go once around a tunnel before it can say so.
-        arcs.sort_by(|a, b| (0.5 * (b.0 + b.1)).sin().total_cmp(&(0.5 * (a.0 + a.1)).sin()));
+        arcs.sort_by(|a, b| {
+            (0.5 * (b.0 + b.1))
+                .sin()
+                .total_cmp(&(0.5 * (a.0 + a.1)).sin())
+        });
         for (u, v) in arcs {
             let seen = known
                 .iter()
@@ -528,8 +552,7 @@ impl Potential {
                 let disc = self.discs[m as usize];
                 self.front.remove(m, disc);
             }
-            for k in before..known.len() {
-                let p = known[k].0;
+            for &(p, _) in &known[before..] {
                 if !queue.contains(&p) {
                     queue.push(p);
                 }

@@ -30,8 +30,16 @@ pub struct RandomFall {
 
 #[derive(Clone, Copy)]
 enum Motion {
-    Fall { x: f64, from_y: f64, skip: Option<Entry> },
-    Roll { on: Entry, theta: f64, turn: Turn },
+    Fall {
+        x: f64,
+        from_y: f64,
+        skip: Option<Entry>,
+    },
+    Roll {
+        on: Entry,
+        theta: f64,
+        turn: Turn,
+    },
 }
 
 fn same(a: &Entry, b: &Entry) -> bool {
@@ -65,23 +73,24 @@ impl RandomFall {
     fn fall(&self, x: f64, from_y: f64, skip: Option<Entry>, r: f64) -> Option<(Entry, f64)> {
         let mut best: Option<(Entry, f64)> = None;
         let limit = from_y + 1e-12 * (1.0 + from_y.abs().min(1e300));
-        self.grid.scan_down(x, r, from_y.min(self.grid.top()), |e, bound| {
-            let Some(e) = e else {
-                return best.is_some_and(|(_, y)| bound + r < y);
-            };
-            if skip.is_some_and(|s| same(&s, &e)) {
-                return false;
-            }
-            let big = e.disc.r + r;
-            let dx = x - e.disc.x;
-            if dx.abs() < big {
-                let cap = e.disc.y + (big * big - dx * dx).sqrt();
-                if cap <= limit && best.is_none_or(|(_, y)| cap > y) {
-                    best = Some((e, cap));
+        self.grid
+            .scan_down(x, r, from_y.min(self.grid.top()), |e, bound| {
+                let Some(e) = e else {
+                    return best.is_some_and(|(_, y)| bound + r < y);
+                };
+                if skip.is_some_and(|s| same(&s, &e)) {
+                    return false;
                 }
-            }
-            false
-        });
+                let big = e.disc.r + r;
+                let dx = x - e.disc.x;
+                if dx.abs() < big {
+                    let cap = e.disc.y + (big * big - dx * dx).sqrt();
+                    if cap <= limit && best.is_none_or(|(_, y)| cap > y) {
+                        best = Some((e, cap));
+                    }
+                }
+                false
+            });
         best
     }
 
@@ -245,7 +254,7 @@ impl RandomFall {
                 && circle::entry_angle(pc, pbig, [o.disc.x, o.disc.y], o.disc.r + r, turn)
                     .is_some_and(|a| {
                         let d = circle::sweep(theta, a, turn);
-                        d < ANGLE_EPS || d > TAU - ANGLE_EPS
+                        !(ANGLE_EPS..=TAU - ANGLE_EPS).contains(&d)
                     })
         });
         if let Some(o) = blocker {

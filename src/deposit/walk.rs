@@ -78,16 +78,18 @@ impl<'a> Walker<'a> {
     /// disc `own` at image `own_disc`, on which `p` lies).
     pub fn free_up(&self, p: [f64; 2], own: Option<(u32, Disc)>) -> bool {
         let r = self.r;
-        !self.grid.any_rect([p[0], p[0]], [p[1], self.grid.top()], r, |e| {
-            if let Some((id, d)) = own {
-                if same(&e, id, &d) {
-                    return false;
+        !self
+            .grid
+            .any_rect([p[0], p[0]], [p[1], self.grid.top()], r, |e| {
+                if let Some((id, d)) = own {
+                    if same(&e, id, &d) {
+                        return false;
+                    }
                 }
-            }
-            let big = e.disc.r + r;
-            let dx = e.disc.x - p[0];
-            dx.abs() < big && e.disc.y + (big * big - dx * dx).sqrt() > p[1]
-        })
+                let big = e.disc.r + r;
+                let dx = e.disc.x - p[0];
+                dx.abs() < big && e.disc.y + (big * big - dx * dx).sqrt() > p[1]
+            })
     }
 
     /// Whether some abscissa of `[xa, xb]` on the floor line has a free upward ray.
@@ -162,7 +164,8 @@ impl<'a> Walker<'a> {
                             return;
                         }
                         let o = [e.disc.x, e.disc.y];
-                        if let Some(a) = circle::entry_angle(c, big, o, e.disc.r + r, Turn::Clockwise)
+                        if let Some(a) =
+                            circle::entry_angle(c, big, o, e.disc.r + r, Turn::Clockwise)
                         {
                             let d = circle::sweep(theta, a, Turn::Clockwise);
                             if d < best {
@@ -222,7 +225,11 @@ impl<'a> Walker<'a> {
                     let next = self.next_on_floor(x);
                     let xb = next.map_or(x + self.width, |(_, xl)| xl);
                     let slack = 1e-9 * self.width;
-                    if matches!(start, Start::Floor { .. }) && step > 0 && x <= x0 + slack && x0 <= xb {
+                    if matches!(start, Start::Floor { .. })
+                        && step > 0
+                        && x <= x0 + slack
+                        && x0 <= xb
+                    {
                         return Reach::Pocket;
                     }
                     if self.floor_stretch_open(x, xb) {
@@ -240,7 +247,9 @@ impl<'a> Walker<'a> {
                 }
             }
             let x = match pos {
-                Start::Circle { disc, theta, .. } => circle::at([disc.x, disc.y], disc.r + r, theta)[0],
+                Start::Circle { disc, theta, .. } => {
+                    circle::at([disc.x, disc.y], disc.r + r, theta)[0]
+                }
                 Start::Floor { x } => x,
             };
             if (x - x0).abs() > self.width + 2.0 * self.reach {
@@ -266,14 +275,29 @@ mod tests {
     #[test]
     fn open_floor_and_exposed_tops_are_outer() {
         let discs = [
-            Disc { x: 50.0, y: 0.5, r: 0.5 },
-            Disc { x: 50.9, y: 0.02, r: 0.02 },
+            Disc {
+                x: 50.0,
+                y: 0.5,
+                r: 0.5,
+            },
+            Disc {
+                x: 50.9,
+                y: 0.02,
+                r: 0.02,
+            },
         ];
         let g = grid(&discs, 100.0);
         let w = Walker::new(&g, 100.0, 0.01, 0.5);
-        assert_eq!(w.walk(Start::Floor { x: 10.0 }, &mut Vec::new()), Reach::Outer);
+        assert_eq!(
+            w.walk(Start::Floor { x: 10.0 }, &mut Vec::new()),
+            Reach::Outer
+        );
         let theta = std::f64::consts::PI * 0.75;
-        let start = Start::Circle { id: 0, disc: discs[0], theta };
+        let start = Start::Circle {
+            id: 0,
+            disc: discs[0],
+            theta,
+        };
         assert_eq!(w.walk(start, &mut Vec::new()), Reach::Outer);
         assert!(w.free_up([50.0, 1.01], Some((0, discs[0]))));
         assert!(!w.free_up([50.0, 0.2], None));
@@ -284,8 +308,16 @@ mod tests {
     #[test]
     fn floor_pocket_is_closed_quickly() {
         let discs = [
-            Disc { x: 6.877726307954101, y: 0.00962642096410215, r: 0.00962642096410215 },
-            Disc { x: 6.955662642933457, y: 0.05069299036429161, r: 0.05069299036429161 },
+            Disc {
+                x: 6.877726307954101,
+                y: 0.00962642096410215,
+                r: 0.00962642096410215,
+            },
+            Disc {
+                x: 6.955662642933457,
+                y: 0.05069299036429161,
+                r: 0.05069299036429161,
+            },
         ];
         let r = 0.014274235145575392;
         let g = grid(&discs, 100.0);
