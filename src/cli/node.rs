@@ -38,7 +38,11 @@ async fn signalled() {
 /// Load and check the configuration, then serve.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let config = NodeConfig::load(&args.config)?;
-    let rt = super::tool::runtime()?;
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| anyhow::anyhow!("cannot start the async runtime: {e}"))?;
     rt.block_on(crate::node::run(config, signalled()))?;
     Ok(())
 }

@@ -108,7 +108,13 @@ pub async fn open_sinks(
     config: &NodeConfig,
     inbound: &mpsc::Sender<Inbound>,
 ) -> Result<Sinks, NodeError> {
+    #[cfg_attr(
+        not(any(feature = "mcap", feature = "zenoh", feature = "ros2", feature = "iceoryx2")),
+        allow(unused_mut)
+    )]
     let mut sinks = Sinks::new();
+    #[cfg(not(any(feature = "zenoh", feature = "ros2")))]
+    let _ = inbound;
     #[cfg(feature = "mcap")]
     if config.recording.enabled {
         let rec = recorder::RecorderSink::create(&config.recording, &config.namespace)?;
