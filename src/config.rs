@@ -490,17 +490,11 @@ mod tests {
     }
 
     #[test]
-    fn shipped_launch_configs_are_valid() {
+    fn shipped_node_configs_are_valid() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("launch_configs");
-        let mut n = 0;
-        for entry in std::fs::read_dir(&dir).expect("launch_configs/") {
-            let path = entry.expect("entry").path();
-            if path.extension().is_some_and(|e| e == "toml") {
-                NodeConfig::load(&path).unwrap_or_else(|e| panic!("{e}"));
-                n += 1;
-            }
+        for name in ["default.toml", "remote.toml", "ros2.toml"] {
+            NodeConfig::load(&dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         }
-        assert!(n >= 2, "{n} launch configs");
     }
 
     #[test]

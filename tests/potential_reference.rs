@@ -408,7 +408,14 @@ fn polydisperse_matches_brute_force() {
     ];
     let mut seed = 100;
     for &(s, a, b) in &cases {
-        for (n, width) in [(150, 4.0), (250, 7.0), (300, 10.0), (80, 2.0), (200, 5.5)] {
+        for (n, width) in [
+            (150, 4.0),
+            (250, 7.0),
+            (300, 10.0),
+            (80, 2.0),
+            (200, 5.5),
+            (180, 8.0),
+        ] {
             seed += 1;
             compare(s, a, b, n, width, seed);
         }

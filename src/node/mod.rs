@@ -109,7 +109,12 @@ pub async fn open_sinks(
     inbound: &mpsc::Sender<Inbound>,
 ) -> Result<Sinks, NodeError> {
     #[cfg_attr(
-        not(any(feature = "mcap", feature = "zenoh", feature = "ros2", feature = "iceoryx2")),
+        not(any(
+            feature = "mcap",
+            feature = "zenoh",
+            feature = "ros2",
+            feature = "iceoryx2"
+        )),
         allow(unused_mut)
     )]
     let mut sinks = Sinks::new();

@@ -312,3 +312,13 @@ fn a_foreign_results_file_is_refused() {
         Err(ConfigError::Syntax(_))
     ));
 }
+
+#[test]
+fn shipped_sweep_configs_plan() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("launch_configs");
+    for name in ["paper.toml", "quick.toml"] {
+        let text = std::fs::read_to_string(dir.join(name)).expect("readable");
+        let plan = SweepConfig::parse(&text).and_then(|c| c.plan());
+        assert!(plan.is_ok(), "{name}: {:?}", plan.err());
+    }
+}
