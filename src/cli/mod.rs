@@ -1,13 +1,15 @@
 //! The `polypack` command line: one subcommand per file of this folder.
 
-pub mod bench;
-pub mod domain;
-pub mod pack;
 #[cfg(feature = "mcap")]
 pub mod bag;
+pub mod bench;
+#[cfg(feature = "zenoh")]
+pub mod demo;
+pub mod domain;
 #[cfg(feature = "zenoh")]
 pub mod echo;
 pub mod node;
+pub mod pack;
 pub mod plot;
 pub mod psd;
 pub mod psd_args;
@@ -43,6 +45,10 @@ pub enum Command {
     Bench(bench::Args),
     /// Run the streaming node until SIGINT/SIGTERM (config: launch_configs/*.toml).
     Node(node::Args),
+    /// One-command demo: start a node in this process, request a packing over zenoh, stream
+    /// it, write it like `pack`, print the descriptors and the recording, stop the node.
+    #[cfg(feature = "zenoh")]
+    Demo(Box<demo::Args>),
     /// Send a packing request to a running node, show progress, write what it streamed.
     #[cfg(feature = "zenoh")]
     Request(Box<request::Args>),
@@ -70,6 +76,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench(args) => bench::run(args),
         Command::Node(args) => node::run(args),
         #[cfg(feature = "zenoh")]
+        Command::Demo(args) => demo::run(*args),
+        #[cfg(feature = "zenoh")]
         Command::Request(args) => request::run(*args),
         #[cfg(feature = "zenoh")]
         Command::Echo(args) => echo::run(args),
@@ -85,7 +93,11 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 /// Create the output directory `dir` and check it is writable; the error names `out`.
 pub fn prepare_out(dir: &std::path::Path) -> Result<(), crate::validate::ParamError> {
     crate::output::atomic::ensure_dir(dir).map_err(|e| {
-        crate::validate::ParamError::new("out", dir.display(), format!("a writable directory ({e})"))
+        crate::validate::ParamError::new(
+            "out",
+            dir.display(),
+            format!("a writable directory ({e})"),
+        )
     })
 }
 

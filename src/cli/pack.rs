@@ -83,6 +83,17 @@ pub fn deposit_all(dep: Deposition, label: &str) -> anyhow::Result<Vec<Particle>
     Ok(out)
 }
 
+/// Print the main descriptors of a written packing (solid fraction, window, coordination).
+pub fn print_descriptors(written: &pack::Written) {
+    match &written.descriptors {
+        Ok(d) => println!(
+            "solid fraction {:.4} in window [{:.3}, {:.3}], coordination {:.3}",
+            d.solid_fraction, d.window[0], d.window[1], d.coordination
+        ),
+        Err(e) => println!("descriptors undefined: {e}"),
+    }
+}
+
 /// Build the packing and write its files.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let spec = args.pack.spec()?;
@@ -103,13 +114,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         spec.width,
         spec.seed
     );
-    match &written.descriptors {
-        Ok(d) => println!(
-            "solid fraction {:.4} in window [{:.3}, {:.3}], coordination {:.3}",
-            d.solid_fraction, d.window[0], d.window[1], d.coordination
-        ),
-        Err(e) => println!("descriptors undefined: {e}"),
-    }
+    print_descriptors(&written);
     println!("wrote {}", args.out.display());
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! `polypack request [pack flags]`: send a packing request to a running node over zenoh,
-//! follow its progress, collect the streamed discs and (with `--out`) write them like `pack`.
+//! follow its progress, collect the streamed discs and (with `--out`) write them like `pack`
+//! (`output::pack::write_dir`).
 //! Ctrl-C sends a `Cancel` and waits for the node to confirm it.
 
 use std::collections::BTreeMap;
@@ -40,7 +41,8 @@ pub struct Args {
     /// Give up if no node subscribes to requests within this many seconds.
     #[arg(long, default_value_t = 10.0)]
     pub timeout: f64,
-    /// Directory for particles.csv and descriptors.json (nothing written without it).
+    /// Directory for the files `pack` writes: particles.csv, packing.json, descriptors.json
+    /// and the snapshot (nothing written without it).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Where the node is.
@@ -220,49 +222,59 @@ pub async fn send(
     }
 }
 
-/// Send the request, show progress on stderr, write the output.
-pub fn run(args: Args) -> anyhow::Result<()> {
+/// The request id `polypack request` uses without `--id`: `request-<pid>-<unix seconds>`.
+pub fn default_id() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    format!("request-{}-{secs}", std::process::id())
+}
+
+/// The request the flags describe, checked as the node will check it (except the node's own
+/// `n-max` ceiling), and the run it stands for (spec and size distribution, for writing).
+pub fn prepare(args: &Args) -> anyhow::Result<(PackingRequest, crate::node::request::Job)> {
     crate::validate::check_range("timeout", args.timeout, 0.0, false, 3600.0, false)?;
-    let config = args.config.load()?;
-    let id = args.id.clone().unwrap_or_else(|| {
-        let secs = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs());
-        format!("request-{}-{secs}", std::process::id())
-    });
-    let req = args.message(id)?;
-    // Refuse bad flags before contacting the node (whose own limit decides n-max).
+    let req = args.message(args.id.clone().unwrap_or_else(default_id))?;
     let mut local = crate::config::NodeConfig::default();
     local.limits.max_particles = crate::psd::MAX_N_MAX;
-    crate::node::request::validate(&req, &local)?;
-    let bar = indicatif::ProgressBar::new(0);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} discs {msg}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let rt = super::tool::runtime()?;
-    let got = rt.block_on(send(
-        &config,
-        &req,
-        Duration::from_secs_f64(args.timeout),
-        |s| {
-            bar.set_length(s.total);
-            bar.set_position(s.deposited);
-        },
-    ))?;
+    let job = crate::node::request::validate(&req, &local)?;
+    Ok((req, job))
+}
+
+/// Send `req` to the node of `config` with a progress bar on stderr; the run must end DONE
+/// (a cancelled run is reported on stderr and returned as it is).
+pub async fn follow(
+    config: &crate::config::NodeConfig,
+    req: &PackingRequest,
+    timeout: Duration,
+) -> anyhow::Result<Received> {
+    let bar = super::pack::progress_bar(0, "streaming");
+    let got = send(config, req, timeout, |s| {
+        bar.set_length(s.total);
+        bar.set_position(s.deposited);
+    })
+    .await?;
     bar.finish_and_clear();
     match got.status.state {
         RunStatus::DONE => {}
         RunStatus::CANCELLED => eprintln!("polypack: {}", got.status.message),
         _ => anyhow::bail!("run failed: {}", got.status.message),
     }
+    Ok(got)
+}
+
+/// Send the request, show progress on stderr, write the output like `pack` does.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let config = args.config.load()?;
+    // Refuse bad flags before contacting the node (whose own limit decides n-max).
+    let (req, job) = prepare(&args)?;
     if let Some(dir) = &args.out {
-        crate::output::atomic::ensure_dir(dir)?;
-        crate::output::particles_csv::write(&dir.join("particles.csv"), &got.particles)?;
-        if let Some(d) = &got.descriptors {
-            let json = serde_json::to_vec_pretty(d)?;
-            crate::output::atomic::write_file(&dir.join("descriptors.json"), &json)?;
-        }
+        super::prepare_out(dir)?;
+    }
+    let rt = super::tool::runtime()?;
+    let got = rt.block_on(follow(&config, &req, Duration::from_secs_f64(args.timeout)))?;
+    if let Some(dir) = &args.out {
+        crate::output::pack::write_dir(dir, &job.spec, &job.psd, &got.particles)?;
     }
     if let Some(d) = &got.descriptors {
         println!("{}", serde_json::to_string(d)?);
