@@ -3,6 +3,8 @@
 #[cfg(feature = "mcap")]
 pub mod bag;
 pub mod bench;
+#[cfg(feature = "zenoh")]
+pub mod demo;
 pub mod domain;
 #[cfg(feature = "zenoh")]
 pub mod echo;
@@ -43,6 +45,10 @@ pub enum Command {
     Bench(bench::Args),
     /// Run the streaming node until SIGINT/SIGTERM (config: launch_configs/*.toml).
     Node(node::Args),
+    /// One-command demo: start a node in this process, request a packing over zenoh, stream
+    /// it, write it like `pack`, print the descriptors and the recording, stop the node.
+    #[cfg(feature = "zenoh")]
+    Demo(Box<demo::Args>),
     /// Send a packing request to a running node, show progress, write what it streamed.
     #[cfg(feature = "zenoh")]
     Request(Box<request::Args>),
@@ -69,6 +75,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Pack(args) => pack::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Node(args) => node::run(args),
+        #[cfg(feature = "zenoh")]
+        Command::Demo(args) => demo::run(*args),
         #[cfg(feature = "zenoh")]
         Command::Request(args) => request::run(*args),
         #[cfg(feature = "zenoh")]
