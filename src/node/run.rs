@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use super::request::Job;
 use super::Sinks;
-use crate::analysis::{self, DescribeParams};
+use crate::analysis;
 use crate::deposit::Deposition;
 use crate::geometry::Particle;
 use crate::msgs::polypack_msgs::{Descriptors, RunStatus};
@@ -131,17 +131,14 @@ pub fn execute(job: &Job, sinks: &Sinks, cancel: &AtomicBool) -> Outcome {
         }
     }
     s.flush(&discs);
-    let message =
-        match analysis::describe(&discs, dep.periodic_box().width, &DescribeParams::default()) {
-            Ok(mut d) => {
-                d.c_u_analytic = Some(job.psd.c_u_analytic());
-                d.c_u_sample = crate::psd::c_u_sample(dep.diameters());
-                let msg = descriptors_msg(&job.request_id, &d, discs.len() as u64);
-                sinks.publish(Body::Descriptors(&msg));
-                String::new()
-            }
-            Err(e) => format!("no descriptors: {e}"),
-        };
+    let message = match crate::output::pack::describe(&discs, dep.periodic_box().width, &job.psd) {
+        Ok(d) => {
+            let msg = descriptors_msg(&job.request_id, &d, discs.len() as u64);
+            sinks.publish(Body::Descriptors(&msg));
+            String::new()
+        }
+        Err(e) => format!("no descriptors: {e}"),
+    };
     s.status(RunStatus::DONE, message);
     Outcome::Done
 }

@@ -18,11 +18,10 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::{describe, DescribeParams};
 use crate::deposit::{Deposition, PackSpec};
 use crate::geometry::Particle;
-use crate::output::{atomic, OutputError};
-use crate::psd::{c_u_sample, Psd};
+use crate::output::{atomic, pack, OutputError};
+use crate::psd::Psd;
 pub use config::{ConfigError, Plan, Run, Skipped, SweepConfig};
 use results::{run_key, Curves, ResultsFile, Row, Scalars, P_K_COLUMNS};
 
@@ -187,7 +186,13 @@ fn execute(run: &Run) -> Outcome {
             snapshot: None,
         };
     }
-    let described = describe(&particles, spec.width, &DescribeParams::default());
+    let psd = Psd::new(spec.psd);
+    let described = match &psd {
+        Ok(psd) => {
+            pack::describe(&particles, spec.width * psd.d_max(), psd).map_err(|e| e.to_string())
+        }
+        Err(e) => Err(e.to_string()),
+    };
     row.describe_s = started.elapsed().as_secs_f64();
     let d = match described {
         Ok(d) => d,
@@ -201,8 +206,6 @@ fn execute(run: &Run) -> Outcome {
             };
         }
     };
-    let diameters: Vec<f64> = particles.iter().map(|p| p.diameter).collect();
-    let c_u_analytic = Psd::new(spec.psd).map_or(f64::NAN, |p| p.c_u_analytic());
     row.scalars = Some(Scalars {
         solid_fraction: d.solid_fraction,
         coordination: d.coordination,
@@ -213,8 +216,8 @@ fn execute(run: &Run) -> Outcome {
         contact_distance_ratio: d.contact_distance_ratio,
         n_contacts: d.n_contacts as u64,
         window: d.window,
-        c_u_analytic,
-        c_u_sample: c_u_sample(&diameters),
+        c_u_analytic: d.c_u_analytic.unwrap_or(f64::NAN),
+        c_u_sample: d.c_u_sample,
         p_k: p_k_columns(&d.p_k),
     });
     let snapshot = run
