@@ -71,9 +71,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let dt = t0.elapsed().as_secs_f64();
         n = particles.len();
         let mut line = format!(
-            "run {i}: {n} discs in {dt:.3} s ({:.0} discs/s), front {}",
+            "run {i}: {n} discs in {dt:.3} s ({:.0} discs/s), front {}, wedged {}",
             n as f64 / dt,
-            dep.front_len()
+            dep.front_len(),
+            dep.wedged()
         );
         if args.describe {
             let t1 = Instant::now();

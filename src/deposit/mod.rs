@@ -181,6 +181,15 @@ impl Deposition {
         &self.diameters
     }
 
+    /// Random-protocol discs left wedged where the SPEC's pivot rule had no move (0 for the
+    /// potential-based protocol).
+    pub fn wedged(&self) -> u64 {
+        match &self.engine {
+            Engine::Random(r) => r.wedged(),
+            Engine::Potential(_) => 0,
+        }
+    }
+
     /// Discs of the potential-based front (0 for the random protocol).
     pub fn front_len(&self) -> usize {
         match &self.engine {
