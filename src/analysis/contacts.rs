@@ -108,15 +108,7 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn disc(x: f64, y: f64, d: f64) -> Particle {
-        Particle {
-            id: 0,
-            x,
-            y,
-            diameter: d,
-            supports: [None, None],
-        }
-    }
+    use crate::analysis::tests::disc;
 
     /// All contacts by checking every pair and both images: `(min, max, dx·sign)` keys.
     fn brute_force(ps: &[Particle], bx: PeriodicBox, tol: f64) -> Vec<(u32, u32, i64, i64)> {

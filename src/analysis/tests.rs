@@ -4,7 +4,9 @@ use super::radial::lens_area;
 use super::*;
 use std::f64::consts::PI;
 
-fn disc(x: f64, y: f64, d: f64) -> Particle {
+/// A disc of diameter `d` centred at `(x, y)`, with no recorded supports (shared by the
+/// analysis test modules).
+pub(super) fn disc(x: f64, y: f64, d: f64) -> Particle {
     Particle {
         id: 0,
         x,

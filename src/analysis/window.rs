@@ -237,15 +237,7 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn disc(x: f64, y: f64, d: f64) -> Particle {
-        Particle {
-            id: 0,
-            x,
-            y,
-            diameter: d,
-            supports: [None, None],
-        }
-    }
+    use crate::analysis::tests::disc;
 
     /// Two unit-radius discs at x = 0.5 and 2 in a box of width 3 (1.5 apart both ways): the
     /// caps cross at x = 1.25 and 2.75, where H = 1 + sqrt(1 − 0.75²).
