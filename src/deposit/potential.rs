@@ -25,7 +25,8 @@ use super::walk::{Reach, Start, Walker};
 use crate::geometry::{Disc, Support};
 use crate::rng::{self, PackRng};
 use std::cmp::Reverse;
-use std::collections::{BTreeMap, BinaryHeap};
+use std::collections::{BTreeMap, BinaryHeap, HashMap};
+use std::f64::consts::TAU;
 
 /// Ratio between the largest and the smallest radius of one search bin.
 const BIN_RATIO: f64 = 1.15;
@@ -74,6 +75,11 @@ enum Outcome {
     Dead,
 }
 
+/// Whether angle `th` lies on the arc from `u` counter-clockwise to `v` (radians, `u ≤ v`).
+fn in_arc(th: f64, u: f64, v: f64) -> bool {
+    (th - u).rem_euclid(TAU) < v - u
+}
+
 /// Non-negative f64 to an order-preserving integer key.
 fn key_bits(y: f64) -> u64 {
     y.max(0.0).to_bits()
@@ -91,6 +97,8 @@ pub struct Potential {
     front: Grid,
     floor_open: bool,
     dead_floor: BTreeMap<u64, (f64, f64)>,
+    /// Angles on front discs' dilated circles (at r_min) known to lie on bounded faces.
+    bounded: HashMap<u32, Vec<f64>>,
     bins: Vec<Bin>,
     pairs: Vec<Pair>,
     free_slots: Vec<u32>,
@@ -141,6 +149,7 @@ impl Potential {
             front: Grid::new(width, r_min, r_max),
             floor_open: true,
             dead_floor: BTreeMap::new(),
+            bounded: HashMap::new(),
             bins,
             pairs: Vec::new(),
             free_slots: Vec::new(),
@@ -465,10 +474,9 @@ impl Potential {
         }
     }
 
-    /// Whether disc `m` no longer borders the unbounded face at radius r_min. `known` holds
-    /// points `(disc, angle)` of dilated circles already found on bounded faces (arcs holding
-    /// one are not walked again); the points of this check's walks that closed are added.
-    fn is_buried(&self, m: u32, known: &mut Vec<(u32, f64)>) -> bool {
+    /// Whether disc `m` no longer borders the unbounded face at radius r_min. The points of
+    /// every walk that closed here are added to `bounded`, their discs to `closed`.
+    fn is_buried(&mut self, m: u32, closed: &mut Vec<u32>) -> bool {
         let r = self.r_min;
         let disc = self.discs[m as usize];
         let big = disc.r + r;
@@ -490,16 +498,18 @@ impl Potential {
             circle::floor_entry_angle(c, big, r, circle::Turn::CounterClockwise),
             circle::floor_entry_angle(c, big, r, circle::Turn::Clockwise),
         ) {
-            covered.push((a, b + std::f64::consts::TAU - a));
+            covered.push((a, b + TAU - a));
         }
         let mut arcs = floor::arc_gaps(&mut covered);
         let walker = Walker::new(&self.front, self.width, r, self.r_max);
-        let top_free = arcs
-            .iter()
-            .any(|&(u, v)| (TOP - u).rem_euclid(std::f64::consts::TAU) < v - u)
+        let top_free = arcs.iter().any(|&(u, v)| in_arc(TOP, u, v))
             && walker.free_up(circle::at(c, big, TOP), Some((m, disc)));
         if top_free {
             return false;
+        }
+        // Points now covered stay covered: forget them.
+        if let Some(known) = self.bounded.get_mut(&m) {
+            known.retain(|&th| arcs.iter().any(|&(u, v)| in_arc(th, u, v)));
         }
         // Upper arcs first: they are the likely ones to face the open top, and a walk from an
         // arc under the bed may go once around a tunnel before it can say so.
@@ -509,9 +519,10 @@ impl Potential {
                 .total_cmp(&(0.5 * (a.0 + a.1)).sin())
         });
         for (u, v) in arcs {
-            let seen = known
-                .iter()
-                .any(|&(id, th)| id == m && (th - u).rem_euclid(std::f64::consts::TAU) < v - u);
+            let seen = self
+                .bounded
+                .get(&m)
+                .is_some_and(|known| known.iter().any(|&th| in_arc(th, u, v)));
             if seen {
                 continue;
             }
@@ -519,7 +530,12 @@ impl Potential {
             let theta = 0.5 * (u + v);
             match walker.walk(Start::Circle { id: m, disc, theta }, &mut visited) {
                 Reach::Outer => return false,
-                Reach::Pocket | Reach::Tunnel => known.extend(visited),
+                Reach::Pocket | Reach::Tunnel => {
+                    for (id, th) in visited {
+                        self.bounded.entry(id).or_default().push(th);
+                        closed.push(id);
+                    }
+                }
             }
         }
         true
@@ -538,7 +554,7 @@ impl Potential {
         });
         queue.sort_unstable();
         queue.dedup();
-        let mut known = Vec::new();
+        let mut closed = Vec::new();
         let mut i = 0;
         while i < queue.len() && i < 256 {
             let m = queue[i];
@@ -546,13 +562,13 @@ impl Potential {
             if !self.in_front[m as usize] {
                 continue;
             }
-            let before = known.len();
-            if self.is_buried(m, &mut known) {
+            if self.is_buried(m, &mut closed) {
                 self.in_front[m as usize] = false;
+                self.bounded.remove(&m);
                 let disc = self.discs[m as usize];
                 self.front.remove(m, disc);
             }
-            for &(p, _) in &known[before..] {
+            for p in closed.drain(..) {
                 if !queue.contains(&p) {
                     queue.push(p);
                 }
