@@ -31,6 +31,8 @@ struct Level {
     cw: f64,
     cells: Vec<Vec<Entry>>,
     top_row: i64,
+    /// Highest row ever occupied in each column (−1: none).
+    col_top: Vec<i64>,
 }
 
 impl Level {
@@ -43,6 +45,7 @@ impl Level {
             cw: width / ncols as f64,
             cells: Vec::new(),
             top_row: -1,
+            col_top: vec![-1; ncols as usize],
         }
     }
 
@@ -65,6 +68,7 @@ impl Level {
             self.cells.resize_with(need, Vec::new);
         }
         self.top_row = self.top_row.max(row);
+        self.col_top[col as usize] = self.col_top[col as usize].max(row);
         let i = self.index(row, col);
         self.cells[i].push(e);
     }
@@ -82,6 +86,17 @@ impl Level {
             cell.shrink_to_fit();
         }
         true
+    }
+
+    /// Highest row occupied in the columns `c0..=c1` (unwrapped indices).
+    fn top_in(&self, c0: i64, c1: i64) -> i64 {
+        if c1 - c0 + 1 >= self.ncols {
+            return self.top_row;
+        }
+        (c0..=c1)
+            .map(|kc| self.col_top[kc.rem_euclid(self.ncols) as usize])
+            .max()
+            .unwrap_or(-1)
     }
 
     fn scan(&self, row: i64, c0: i64, c1: i64, f: &mut impl FnMut(Entry) -> bool) -> bool {
@@ -112,7 +127,7 @@ impl Level {
         }
         let c0 = ((x[0] - m) / self.cw).floor() as i64;
         let c1 = ((x[1] + m) / self.cw).floor() as i64;
-        let r1 = self.row(y[1] + m).min(self.top_row);
+        let r1 = self.row(y[1] + m).min(self.top_in(c0, c1));
         (self.row(y[0] - m)..=r1).any(|row| self.scan(row, c0, c1, f))
     }
 }
@@ -247,7 +262,7 @@ impl Grid {
             let m = extra + l.r_max;
             let c0 = ((x - m) / l.cw).floor() as i64;
             let c1 = ((x + m) / l.cw).floor() as i64;
-            for row in (0..=l.row(y_hi + m).min(l.top_row)).rev() {
+            for row in (0..=l.row(y_hi + m).min(l.top_in(c0, c1))).rev() {
                 let bound = (row + 1) as f64 * l.cw + l.r_max;
                 if f(None, bound) {
                     break;

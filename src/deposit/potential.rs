@@ -146,7 +146,10 @@ impl Potential {
             tol: 1e-9 * 2.0 * r_min,
             discs: Vec::new(),
             in_front: Vec::new(),
-            front: Grid::new(width, r_min, r_max),
+            // The front is one surface layer, sparse at every radius: a single level of cells
+            // one d_max wide beats fine levels whose queries around a large disc would visit
+            // thousands of empty cells.
+            front: Grid::new(width, r_max, r_max),
             floor_open: true,
             dead_floor: BTreeMap::new(),
             bounded: HashMap::new(),
