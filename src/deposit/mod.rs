@@ -10,6 +10,7 @@
 
 pub mod circle;
 pub mod floor;
+pub mod floor_reach;
 pub mod grid;
 pub mod pairs;
 pub mod potential;

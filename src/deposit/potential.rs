@@ -19,6 +19,7 @@
 
 use super::circle::{self, TOP};
 use super::floor;
+use super::floor_reach::FloorReach;
 use super::grid::{Entry, Grid};
 use super::pairs::{self, Excluded};
 use super::walk::{Reach, Start, Walker};
@@ -97,6 +98,7 @@ pub struct Potential {
     front: Grid,
     floor_open: bool,
     dead_floor: BTreeMap<u64, (f64, f64)>,
+    floor_reach: FloorReach,
     /// Angles on front discs' dilated circles (at r_min) known to lie on bounded faces.
     bounded: HashMap<u32, Vec<f64>>,
     bins: Vec<Bin>,
@@ -152,6 +154,7 @@ impl Potential {
             front: Grid::new(width, r_max, r_max),
             floor_open: true,
             dead_floor: BTreeMap::new(),
+            floor_reach: FloorReach::new(width),
             bounded: HashMap::new(),
             bins,
             pairs: Vec::new(),
@@ -212,21 +215,35 @@ impl Potential {
         let walker = Walker::new(&self.front, self.width, r, self.r_max);
         let mut visited = Vec::new();
         let mut dead = Vec::new();
+        let mut proofs = Vec::new();
         let gaps: Vec<(f64, f64)> = floor::circle_gaps(&mut covered, self.width)
             .into_iter()
             .filter(|&(a, b)| {
                 if b <= a || self.floor_dead((0.5 * (a + b)).rem_euclid(self.width), r) {
                     return false;
                 }
-                let open = self.front.is_empty()
-                    || walker.floor_stretch_open(a, b)
-                    || walker.walk(Start::Floor { x: a }, &mut visited) == Reach::Outer;
-                if !open {
-                    dead.push((a, b));
+                if self.front.is_empty() || self.floor_reach.known(a, b, r) {
+                    return true;
                 }
-                open
+                if let Some(x) = walker.floor_stretch_free(a, b) {
+                    proofs.push((x, [x, x]));
+                    return true;
+                }
+                match walker.walk_span(Start::Floor { x: a }, &mut visited) {
+                    (Reach::Outer, span) => {
+                        proofs.push((a, span));
+                        true
+                    }
+                    _ => {
+                        dead.push((a, b));
+                        false
+                    }
+                }
             })
             .collect();
+        for (x, [x0, x1]) in proofs {
+            self.floor_reach.insert(x, r, x0, x1);
+        }
         for (a, b) in dead {
             let e = self.dead_floor.entry(key_bits(a)).or_insert((b, r));
             *e = (e.0.max(b), e.1.min(r));
@@ -244,6 +261,7 @@ impl Potential {
             // ever again.
             if r <= self.r_min || self.floor_pieces(self.r_min).is_empty() {
                 self.floor_open = false;
+                self.floor_reach.clear();
             }
             return None;
         }
@@ -402,6 +420,9 @@ impl Potential {
         self.discs.push(disc);
         self.in_front.push(true);
         self.front.insert(n, disc);
+        if self.floor_open {
+            self.floor_reach.disc_added(disc.x, disc.r);
+        }
         let mut partners = Vec::new();
         self.front
             .for_each_near(disc.x, disc.y, disc.r + 2.0 * self.r_max, |e| {

@@ -94,6 +94,11 @@ impl<'a> Walker<'a> {
 
     /// Whether some abscissa of `[xa, xb]` on the floor line has a free upward ray.
     pub fn floor_stretch_open(&self, xa: f64, xb: f64) -> bool {
+        self.floor_stretch_free(xa, xb).is_some()
+    }
+
+    /// An abscissa of `[xa, xb]` on the floor line whose upward ray is free, if any.
+    pub fn floor_stretch_free(&self, xa: f64, xb: f64) -> Option<f64> {
         let r = self.r;
         let mut shadows = Vec::new();
         self.grid
@@ -107,14 +112,14 @@ impl<'a> Walker<'a> {
         let mut covered = xa;
         for (lo, hi) in shadows {
             if lo >= covered {
-                return true;
+                return Some(covered);
             }
             covered = covered.max(hi);
             if covered >= xb {
-                return false;
+                return None;
             }
         }
-        covered < xb
+        (covered < xb).then_some(covered)
     }
 
     /// The first obstacle whose dilated circle crosses the floor line at an abscissa `> x`:
@@ -145,6 +150,18 @@ impl<'a> Walker<'a> {
     /// Walk the boundary from `start`; each circle passed is appended to `visited` as its id
     /// and the angle of the middle of the stretch walked on it.
     pub fn walk(&self, start: Start, visited: &mut Vec<(u32, f64)>) -> Reach {
+        self.walk_span(start, visited).0
+    }
+
+    /// [`Walker::walk`], also returning an abscissa range `[x0, x1]` (walk frame) that holds
+    /// every point of the path walked.
+    pub fn walk_span(&self, start: Start, visited: &mut Vec<(u32, f64)>) -> (Reach, [f64; 2]) {
+        let mut span = [f64::INFINITY, f64::NEG_INFINITY];
+        let reach = self.walk_in(start, visited, &mut span);
+        (reach, span)
+    }
+
+    fn walk_in(&self, start: Start, visited: &mut Vec<(u32, f64)>, span: &mut [f64; 2]) -> Reach {
         let r = self.r;
         let limit = 4 * self.grid.len() + 64;
         let x0 = match start {
@@ -157,6 +174,8 @@ impl<'a> Walker<'a> {
                 Start::Circle { id, disc, theta } => {
                     let c = [disc.x, disc.y];
                     let big = disc.r + r;
+                    span[0] = span[0].min(c[0] - big);
+                    span[1] = span[1].max(c[0] + big);
                     let mut best = f64::INFINITY;
                     let mut next: Option<(Option<Entry>, f64)> = None;
                     self.grid.for_each_near(c[0], c[1], big + r, |e| {
@@ -224,6 +243,8 @@ impl<'a> Walker<'a> {
                 Start::Floor { x } => {
                     let next = self.next_on_floor(x);
                     let xb = next.map_or(x + self.width, |(_, xl)| xl);
+                    span[0] = span[0].min(x);
+                    span[1] = span[1].max(xb);
                     let slack = 1e-9 * self.width;
                     if matches!(start, Start::Floor { .. })
                         && step > 0
