@@ -7,7 +7,12 @@
 //!   of the sample can touch a reachable site or block one, so only they are kept in a grid.
 //!   A disc leaves the front when its dilated circle is covered by its neighbours, or when every
 //!   free arc of it borders a bounded face (checked by walking, see [`super::walk`]) — each
-//!   only ever happens once, as obstacles are only added.
+//!   only ever happens once, as obstacles are only added. Points found on bounded faces are
+//!   remembered per front disc for the rest of the run (a bounded face stays bounded), so a
+//!   pocket is walked once, not at every placement next to it.
+//! - **Floor.** While the floor is open, every placement enumerates the free floor stretches;
+//!   stretches found unreachable are remembered for ever, and floor points found reachable are
+//!   remembered until a new disc comes near their proof ([`super::floor_reach`]).
 //! - **Pairs.** Every pair of front discs close enough to hold a disc between them is a
 //!   candidate, with the set of radii for which it provably cannot ([`super::pairs`]). The radius
 //!   range of the sample is cut into geometric bins; each bin has a min-heap of the pairs that
