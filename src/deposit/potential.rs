@@ -585,7 +585,7 @@ impl Potential {
         queue.dedup();
         let mut closed = Vec::new();
         let mut i = 0;
-        while i < queue.len() && i < 256 {
+        while i < queue.len() {
             let m = queue[i];
             i += 1;
             if !self.in_front[m as usize] {
