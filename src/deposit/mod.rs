@@ -9,6 +9,7 @@
 //! (random protocol: the drop abscissa and exact-tie sides; potential-based: the floor draws).
 
 pub mod circle;
+pub mod cover;
 pub mod floor;
 pub mod grid;
 pub mod pairs;
@@ -141,11 +142,7 @@ impl Deposition {
         let r_max = 0.5 * diameters.iter().copied().fold(0.0, f64::max);
         let r_min = 0.5 * diameters.iter().copied().fold(f64::INFINITY, f64::min);
         let engine = match protocol {
-            Protocol::Random => Engine::Random(RandomFall::new(
-                width,
-                r_min.min(r_max).max(f64::MIN_POSITIVE),
-                r_max.max(f64::MIN_POSITIVE),
-            )),
+            Protocol::Random => Engine::Random(RandomFall::new(width, &diameters)),
             Protocol::Potential => Engine::Potential(Box::new(Potential::new(
                 width,
                 r_min.min(r_max).max(f64::MIN_POSITIVE),

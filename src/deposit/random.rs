@@ -8,11 +8,12 @@
 //! ([`RandomFall::wedged`]).
 
 use super::circle::{self, Turn};
-use super::grid::{Entry, Grid};
+use super::cover::CoverGrid;
+use super::grid::Entry;
 use super::potential::Placement;
 use crate::geometry::{Disc, PeriodicBox, Support};
 use crate::rng::{self, PackRng};
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Angles closer than this (radians) are the same contact.
 const ANGLE_EPS: f64 = 1e-9;
@@ -20,11 +21,21 @@ const ANGLE_EPS: f64 = 1e-9;
 /// Most fall/roll steps for one disc before it is left where it is.
 const MAX_STEPS: usize = 10_000;
 
+/// Cell width of the cover grid in root-mean-square diameters: about one disc per cell.
+const CELL_PER_RMS_DIAMETER: f64 = 1.0;
+
+/// Where a disc comes to rest: its centre and supports.
+type Rest = ([f64; 2], [Option<Support>; 2]);
+
 /// State of a random-protocol deposition.
 #[derive(Debug)]
 pub struct RandomFall {
     bx: PeriodicBox,
-    grid: Grid,
+    grid: CoverGrid,
+    /// Slack added to every query region (a length far below any disc, above rounding).
+    margin: f64,
+    /// Scratch list of the discs touching a resting position.
+    touching: Vec<Entry>,
     wedged: u64,
 }
 
@@ -46,12 +57,48 @@ fn same(a: &Entry, b: &Entry) -> bool {
     a.id == b.id && (a.disc.x - b.disc.x).abs() < 1e-9
 }
 
+/// Exact-tie order of first contacts in a fall: the higher centre, then the one further left.
+fn higher_left(a: &Entry, b: &Entry) -> bool {
+    a.disc.y > b.disc.y || (a.disc.y == b.disc.y && a.disc.x < b.disc.x)
+}
+
+/// Bounding box `[x0, x1, y0, y1]` of the arc of the circle `(c, big)` from angle `lo`
+/// counter-clockwise over `len` radians.
+fn arc_box(c: [f64; 2], big: f64, lo: f64, len: f64) -> [f64; 4] {
+    let (p, q) = (circle::at(c, big, lo), circle::at(c, big, lo + len));
+    let mut b = [
+        p[0].min(q[0]),
+        p[0].max(q[0]),
+        p[1].min(q[1]),
+        p[1].max(q[1]),
+    ];
+    let k0 = (lo / FRAC_PI_2).ceil() as i64;
+    for k in k0..k0 + 4 {
+        if k as f64 * FRAC_PI_2 > lo + len {
+            break;
+        }
+        match k.rem_euclid(4) {
+            0 => b[1] = c[0] + big,
+            1 => b[3] = c[1] + big,
+            2 => b[0] = c[0] - big,
+            _ => b[2] = c[1] - big,
+        }
+    }
+    b
+}
+
 impl RandomFall {
-    /// An empty bed of width `width` for discs with radii in `[r_min, r_max]`.
-    pub fn new(width: f64, r_min: f64, r_max: f64) -> Self {
+    /// An empty bed of width `width` for the discs of `diameters` (same unit).
+    pub fn new(width: f64, diameters: &[f64]) -> Self {
+        let n = diameters.len();
+        let d_max = diameters.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
+        let rms = (diameters.iter().map(|d| d * d).sum::<f64>() / n.max(1) as f64).sqrt();
+        let cell = (CELL_PER_RMS_DIAMETER * rms).clamp(1e-6 * d_max, d_max);
         Self {
             bx: PeriodicBox::new(width),
-            grid: Grid::new(width, r_min, r_max),
+            grid: CoverGrid::new(width, cell, diameters),
+            margin: 1e-8 * d_max,
+            touching: Vec::new(),
             wedged: 0,
         }
     }
@@ -69,14 +116,16 @@ impl RandomFall {
         }
     }
 
-    /// First contact of a disc of radius `r` falling at `x` from height `from_y`.
+    /// First contact of a disc of radius `r` falling at `x` from height `from_y`: the highest
+    /// cap at or below `from_y` (exact ties: [`higher_left`]).
     fn fall(&self, x: f64, from_y: f64, skip: Option<Entry>, r: f64) -> Option<(Entry, f64)> {
         let mut best: Option<(Entry, f64)> = None;
         let limit = from_y + 1e-12 * (1.0 + from_y.abs().min(1e300));
+        let m = self.margin;
         self.grid
-            .scan_down(x, r, from_y.min(self.grid.top()), |e, bound| {
+            .scan_down([x - r - m, x + r + m], limit, |e, bound| {
                 let Some(e) = e else {
-                    return best.is_some_and(|(_, y)| bound + r < y);
+                    return best.is_some_and(|(_, y)| y > bound + r + m);
                 };
                 if skip.is_some_and(|s| same(&s, &e)) {
                     return false;
@@ -85,7 +134,9 @@ impl RandomFall {
                 let dx = x - e.disc.x;
                 if dx.abs() < big {
                     let cap = e.disc.y + (big * big - dx * dx).sqrt();
-                    if cap <= limit && best.is_none_or(|(_, y)| cap > y) {
+                    if cap <= limit
+                        && best.is_none_or(|(b, y)| cap > y || (cap == y && higher_left(&e, &b)))
+                    {
                         best = Some((e, cap));
                     }
                 }
@@ -140,12 +191,12 @@ impl RandomFall {
             y: p[1],
             r,
         };
-        self.grid.insert(self.grid.len() as u32, disc);
+        self.grid.insert(disc);
         Placement { disc, supports }
     }
 
-    /// One roll on `on` from angle `theta`: the next motion, or the resting position.
-    #[allow(clippy::type_complexity)]
+    /// One roll on `on` from angle `theta`: the next motion, or the resting position. The
+    /// first contact along the way wins (exact ties: smallest id; a disc before the floor).
     fn roll(
         &mut self,
         on: Entry,
@@ -153,7 +204,7 @@ impl RandomFall {
         turn: Turn,
         r: f64,
         rng: &mut PackRng,
-    ) -> Result<Motion, ([f64; 2], [Option<Support>; 2])> {
+    ) -> Result<Motion, Rest> {
         let c = [on.disc.x, on.disc.y];
         let big = on.disc.r + r;
         let equator = match turn {
@@ -161,22 +212,34 @@ impl RandomFall {
             Turn::CounterClockwise => PI,
         };
         let mut best = circle::sweep(theta, equator, turn);
+        let lo = match turn {
+            Turn::Clockwise => theta - best,
+            Turn::CounterClockwise => theta,
+        };
+        let b = arc_box(c, big, lo, best);
+        let m = r + self.margin;
         let mut hit: Option<Option<Entry>> = None;
-        self.grid.for_each_near(c[0], c[1], big + r, |e| {
-            if same(&e, &on) {
-                return;
-            }
-            if let Some(a) = circle::entry_angle(c, big, [e.disc.x, e.disc.y], e.disc.r + r, turn) {
-                // An entry just behind the start is one the disc already touches (exact contacts
-                // of equal discs land on such ties): it blocks the roll at once.
-                let d = circle::sweep(theta, a, turn);
-                let d = if d > TAU - ANGLE_EPS { 0.0 } else { d };
-                if d <= best {
-                    best = d;
-                    hit = Some(Some(e));
+        self.grid
+            .for_each_in_rect([b[0] - m, b[1] + m], [b[2] - m, b[3] + m], |e| {
+                if same(&e, &on) {
+                    return;
                 }
-            }
-        });
+                let o = [e.disc.x, e.disc.y];
+                if let Some(a) = circle::entry_angle(c, big, o, e.disc.r + r, turn) {
+                    // An entry just behind the start is one the disc already touches (exact
+                    // contacts of equal discs land on such ties): it blocks the roll at once.
+                    let d = circle::sweep(theta, a, turn);
+                    let d = if d > TAU - ANGLE_EPS { 0.0 } else { d };
+                    let wins = match hit {
+                        Some(Some(h)) => d < best || (d == best && e.id < h.id),
+                        _ => d <= best,
+                    };
+                    if wins {
+                        best = d;
+                        hit = Some(Some(e));
+                    }
+                }
+            });
         if let Some(a) = circle::floor_entry_angle(c, big, r, turn) {
             let d = circle::sweep(theta, a, turn);
             if d < best {
@@ -212,16 +275,21 @@ impl RandomFall {
         k: Entry,
         r: f64,
         rng: &mut PackRng,
-    ) -> Result<Motion, ([f64; 2], [Option<Support>; 2])> {
-        let mut touching = vec![on, k];
-        self.grid.for_each_near(q[0], q[1], r, |e| {
-            let big = e.disc.r + r;
-            let gap = (e.disc.x - q[0]).hypot(e.disc.y - q[1]) - big;
-            if gap.abs() <= 1e-9 * big && !touching.iter().any(|t| same(t, &e)) {
-                touching.push(e);
-            }
-        });
+    ) -> Result<Motion, Rest> {
+        let touching = &mut self.touching;
+        touching.clear();
+        touching.extend([on, k]);
+        let m = r + self.margin;
+        self.grid
+            .for_each_in_rect([q[0] - m, q[0] + m], [q[1] - m, q[1] + m], |e| {
+                let big = e.disc.r + r;
+                let gap = (e.disc.x - q[0]).hypot(e.disc.y - q[1]) - big;
+                if gap.abs() <= 1e-9 * big && !touching.iter().any(|t| same(t, &e)) {
+                    touching.push(e);
+                }
+            });
         touching[2..].sort_by_key(|e| e.id);
+        let touching = &self.touching;
         let support = |e: &Entry| Some(Support::Disc(e.id));
         for (i, a) in touching.iter().enumerate() {
             for b in &touching[i + 1..] {

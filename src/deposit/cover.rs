@@ -1,0 +1,260 @@
+//! A cover grid: one uniform grid over the periodic box in which every disc is listed in each
+//! cell its bounding square overlaps. Built for the random protocol, whose queries are thin
+//! regions (a vertical strip as wide as the falling disc, the band swept by a disc rolling on an
+//! arc): a region meets a disc exactly when it meets one of the disc's cells, whatever the
+//! disc's size, so a query near a small disc never wades through cells at the reach of the
+//! largest one. Memory is compact: 4 bytes per cell, 8 per (disc, cell) listing, the discs
+//! themselves.
+//!
+//! Queries return periodic *images* (as [`super::grid::Grid`] does): a disc is reported once per
+//! image that meets the queried region, its x shifted by a multiple of the box width, so
+//! callers work in one continuous frame whatever the query's x.
+
+use super::grid::Entry;
+use crate::geometry::Disc;
+
+/// End of a cell's list.
+const NIL: u32 = u32::MAX;
+
+/// The grid: cells `cw` wide, `ncols` across the box, rows added as the bed grows.
+#[derive(Debug)]
+pub struct CoverGrid {
+    width: f64,
+    ncols: i64,
+    cw: f64,
+    /// Stored discs, by id (canonical x in `[0, L)`).
+    discs: Vec<Disc>,
+    /// First listing of each cell (row-major), `NIL` when empty.
+    head: Vec<u32>,
+    /// Listings: disc id, next listing of the same cell.
+    links: Vec<[u32; 2]>,
+    /// Per column, the highest disc top (`y + r`) listed there (−∞ when none).
+    col_top: Vec<f64>,
+}
+
+impl CoverGrid {
+    /// An empty grid over a box of width `width` with cells about `cell` wide (at most half
+    /// the box), with room reserved for the discs of `diameters` (same unit).
+    pub fn new(width: f64, cell: f64, diameters: &[f64]) -> Self {
+        let ncols = ((width / cell).floor() as i64).max(2);
+        let cw = width / ncols as f64;
+        let listings = diameters
+            .iter()
+            .map(|d| ((d / cw).floor() as usize + 2).pow(2))
+            .sum();
+        Self {
+            width,
+            ncols,
+            cw,
+            discs: Vec::with_capacity(diameters.len()),
+            head: Vec::new(),
+            links: Vec::with_capacity(listings),
+            col_top: vec![f64::NEG_INFINITY; ncols as usize],
+        }
+    }
+
+    /// Width of a cell (the box width over the number of columns).
+    pub fn cell_width(&self) -> f64 {
+        self.cw
+    }
+
+    /// Number of discs stored.
+    pub fn len(&self) -> usize {
+        self.discs.len()
+    }
+
+    /// Whether no disc is stored.
+    pub fn is_empty(&self) -> bool {
+        self.discs.is_empty()
+    }
+
+    fn row(&self, y: f64) -> i64 {
+        ((y / self.cw).floor() as i64).max(0)
+    }
+
+    fn col(&self, x: f64) -> i64 {
+        (x / self.cw).floor() as i64
+    }
+
+    fn rows(&self) -> i64 {
+        self.head.len() as i64 / self.ncols
+    }
+
+    /// Store a disc (centre x in `[0, L)`) under the next id, `len()`.
+    pub fn insert(&mut self, disc: Disc) {
+        let id = self.discs.len() as u32;
+        self.discs.push(disc);
+        let (a0, a1) = (self.col(disc.x - disc.r), self.col(disc.x + disc.r));
+        let (b0, b1) = (self.row(disc.y - disc.r), self.row(disc.y + disc.r));
+        let need = ((b1 + 1) * self.ncols) as usize;
+        if self.head.len() < need {
+            self.head.resize(need, NIL);
+        }
+        let top = disc.y + disc.r;
+        for kc in a0..=a1 {
+            let col = kc.rem_euclid(self.ncols);
+            let t = &mut self.col_top[col as usize];
+            *t = t.max(top);
+            for row in b0..=b1 {
+                let cell = (row * self.ncols + col) as usize;
+                self.links.push([id, self.head[cell]]);
+                self.head[cell] = (self.links.len() - 1) as u32;
+            }
+        }
+    }
+
+    /// Call `f` for every image, listed in cell `(row, kc)` (kc unwrapped), that is met there
+    /// for the first time by a query whose first column is `q0`, where `first_row(disc)` says
+    /// whether `row` is the first row of the query that meets the disc.
+    fn visit(
+        &self,
+        row: i64,
+        kc: i64,
+        q0: i64,
+        first_row: impl Fn(&Self, &Disc) -> bool,
+        f: &mut impl FnMut(Entry),
+    ) {
+        let col = kc.rem_euclid(self.ncols);
+        let mut link = self.head[(row * self.ncols + col) as usize];
+        while link != NIL {
+            let [id, next] = self.links[link as usize];
+            link = next;
+            let disc = self.discs[id as usize];
+            let a0 = self.col(disc.x - disc.r);
+            // The disc's listed column that is this cell's column.
+            let k = a0 + (col - a0).rem_euclid(self.ncols);
+            if (k == a0 || kc == q0) && first_row(self, &disc) {
+                let shift = ((kc - k) / self.ncols) as f64 * self.width;
+                f(Entry {
+                    id,
+                    disc: Disc {
+                        x: disc.x + shift,
+                        ..disc
+                    },
+                });
+            }
+        }
+    }
+
+    /// Call `f` once for every image whose bounding square meets the rectangle `x × y` (and
+    /// possibly a few that only come near it: callers test exact distances).
+    pub fn for_each_in_rect(&self, x: [f64; 2], y: [f64; 2], mut f: impl FnMut(Entry)) {
+        let p1 = self.row(y[1]).min(self.rows() - 1);
+        if y[1] < 0.0 || p1 < 0 {
+            return;
+        }
+        let p0 = self.row(y[0]);
+        let (q0, q1) = (self.col(x[0]), self.col(x[1]));
+        for row in p0..=p1 {
+            for kc in q0..=q1 {
+                let first = |g: &Self, d: &Disc| row == p0 || row == g.row(d.y - d.r);
+                self.visit(row, kc, q0, first, &mut f);
+            }
+        }
+    }
+
+    /// Visit, row by row from the one holding height `y_hi` (lowered to the highest disc top
+    /// over the strip) down to the floor, the images whose bounding squares meet the vertical
+    /// strip `x[0] ≤ x ≤ x[1]`: `f(None, bound)` at the start of each row, where `bound` is a
+    /// height that no disc top not yet reported reaches (∞ in the first row; return `true` to
+    /// stop), then
+    /// `f(Some(image), bound)` for each image first met in that row.
+    pub fn scan_down(&self, x: [f64; 2], y_hi: f64, mut f: impl FnMut(Option<Entry>, f64) -> bool) {
+        let (q0, q1) = (self.col(x[0]), self.col(x[1]));
+        let top = (q0..=q1)
+            .map(|kc| self.col_top[kc.rem_euclid(self.ncols) as usize])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let y_hi = y_hi.min(top);
+        if y_hi < 0.0 {
+            return;
+        }
+        let p1 = self.row(y_hi).min(self.rows() - 1);
+        for row in (0..=p1).rev() {
+            let bound = if row == p1 {
+                f64::INFINITY
+            } else {
+                (row + 1) as f64 * self.cw * (1.0 + 1e-12)
+            };
+            if f(None, bound) {
+                return;
+            }
+            let first = |g: &Self, d: &Disc| row == p1 || row == g.row(d.y + d.r);
+            for kc in q0..=q1 {
+                self.visit(row, kc, q0, first, &mut |e| {
+                    f(Some(e), bound);
+                });
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn disc(x: f64, y: f64, r: f64) -> Disc {
+        Disc { x, y, r }
+    }
+
+    fn ids_in(g: &CoverGrid, x: [f64; 2], y: [f64; 2]) -> Vec<(u32, f64)> {
+        let mut v = Vec::new();
+        g.for_each_in_rect(x, y, |e| v.push((e.id, e.disc.x)));
+        v.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        v
+    }
+
+    #[test]
+    fn a_large_disc_is_reported_once_from_every_side() {
+        let mut g = CoverGrid::new(10.0, 0.1, &[]);
+        g.insert(disc(5.0, 0.5, 0.5));
+        g.insert(disc(5.6, 0.05, 0.05));
+        assert_eq!(ids_in(&g, [4.4, 5.7], [0.0, 2.0]), vec![(0, 5.0), (1, 5.6)]);
+        assert_eq!(ids_in(&g, [5.45, 5.47], [0.4, 0.41]), vec![(0, 5.0)]);
+        assert!(ids_in(&g, [6.0, 7.0], [0.0, 1.0]).is_empty());
+    }
+
+    #[test]
+    fn images_across_the_periodic_edge() {
+        let mut g = CoverGrid::new(10.0, 0.25, &[]);
+        g.insert(disc(0.2, 0.5, 0.5));
+        g.insert(disc(9.9, 0.5, 0.5));
+        assert_eq!(
+            ids_in(&g, [9.8, 10.1], [0.5, 0.5]),
+            vec![(0, 10.2), (1, 9.9)]
+        );
+        assert_eq!(
+            ids_in(&g, [-0.1, 0.1], [0.5, 0.5]),
+            vec![(0, 0.2), (1, -0.10000000000000053)]
+        );
+    }
+
+    #[test]
+    fn narrow_box_reports_every_image() {
+        let mut g = CoverGrid::new(2.0, 0.5, &[]);
+        g.insert(disc(0.5, 0.5, 0.5));
+        let xs: Vec<f64> = ids_in(&g, [-0.9, 2.9], [0.5, 0.5])
+            .into_iter()
+            .map(|e| e.1)
+            .collect();
+        assert_eq!(xs, vec![-1.5, 0.5, 2.5]);
+    }
+
+    #[test]
+    fn scan_down_meets_each_disc_once_at_its_top_row() {
+        let mut g = CoverGrid::new(10.0, 0.1, &[]);
+        g.insert(disc(5.0, 0.5, 0.5));
+        g.insert(disc(5.0, 1.2, 0.2));
+        g.insert(disc(8.0, 0.2, 0.2));
+        let mut seen = Vec::new();
+        g.scan_down([4.95, 5.05], f64::INFINITY, |e, bound| {
+            if let Some(e) = e {
+                seen.push((e.id, bound));
+            }
+            false
+        });
+        assert_eq!(seen.len(), 2);
+        assert_eq!(seen[0], (1, f64::INFINITY));
+        assert_eq!(seen[1].0, 0);
+        assert!((seen[1].1 - 1.1).abs() < 1e-9);
+    }
+}
