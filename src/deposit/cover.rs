@@ -16,12 +16,20 @@ use crate::geometry::Disc;
 /// End of a cell's list.
 const NIL: u32 = u32::MAX;
 
+/// `⌊v⌋` as an integer (saturating for |v| ≥ 2^63), without a call to libm's `floor`.
+#[inline]
+fn floor(v: f64) -> i64 {
+    let t = v as i64;
+    t - ((t as f64) > v) as i64
+}
+
 /// The grid: cells `cw` wide, `ncols` across the box, rows added as the bed grows.
 #[derive(Debug)]
 pub struct CoverGrid {
     width: f64,
     ncols: i64,
     cw: f64,
+    inv_cw: f64,
     /// Stored discs, by id (canonical x in `[0, L)`).
     discs: Vec<Disc>,
     /// First listing of each cell (row-major), `NIL` when empty.
@@ -46,6 +54,7 @@ impl CoverGrid {
             width,
             ncols,
             cw,
+            inv_cw: 1.0 / cw,
             discs: Vec::with_capacity(diameters.len()),
             head: Vec::new(),
             links: Vec::with_capacity(listings),
@@ -69,11 +78,11 @@ impl CoverGrid {
     }
 
     fn row(&self, y: f64) -> i64 {
-        ((y / self.cw).floor() as i64).max(0)
+        floor(y * self.inv_cw).max(0)
     }
 
     fn col(&self, x: f64) -> i64 {
-        (x / self.cw).floor() as i64
+        floor(x * self.inv_cw)
     }
 
     fn rows(&self) -> i64 {

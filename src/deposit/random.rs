@@ -24,6 +24,9 @@ const MAX_STEPS: usize = 10_000;
 /// Cell width of the cover grid in root-mean-square diameters: about one disc per cell.
 const CELL_PER_RMS_DIAMETER: f64 = 1.0;
 
+/// Arc length, in cells, of each chunk of a roll searched at once.
+const CHUNK_CELLS: f64 = 2.0;
+
 /// Where a disc comes to rest: its centre and supports.
 type Rest = ([f64; 2], [Option<Support>; 2]);
 
@@ -211,39 +214,55 @@ impl RandomFall {
             Turn::Clockwise => 0.0,
             Turn::CounterClockwise => PI,
         };
-        let mut best = circle::sweep(theta, equator, turn);
-        let lo = match turn {
-            Turn::Clockwise => theta - best,
-            Turn::CounterClockwise => theta,
-        };
-        let b = arc_box(c, big, lo, best);
+        let eq = circle::sweep(theta, equator, turn);
+        let floor =
+            circle::floor_entry_angle(c, big, r, turn).map(|a| circle::sweep(theta, a, turn));
+        // Nothing entered beyond the floor contact can come first.
+        let reach = floor.map_or(eq, |f| f.min(eq));
+        let step = CHUNK_CELLS * self.grid.cell_width() / big;
         let m = r + self.margin;
+        let mut best = eq;
         let mut hit: Option<Option<Entry>> = None;
-        self.grid
-            .for_each_in_rect([b[0] - m, b[1] + m], [b[2] - m, b[3] + m], |e| {
-                if same(&e, &on) {
-                    return;
-                }
-                let o = [e.disc.x, e.disc.y];
-                if let Some(a) = circle::entry_angle(c, big, o, e.disc.r + r, turn) {
-                    // An entry just behind the start is one the disc already touches (exact
-                    // contacts of equal discs land on such ties): it blocks the roll at once.
-                    let d = circle::sweep(theta, a, turn);
-                    let d = if d > TAU - ANGLE_EPS { 0.0 } else { d };
-                    let wins = match hit {
-                        Some(Some(h)) => d < best || (d == best && e.id < h.id),
-                        _ => d <= best,
-                    };
-                    if wins {
-                        best = d;
-                        hit = Some(Some(e));
+        // Search the arc chunk by chunk in travel order, each chunk's band of reach `r`: a disc
+        // entered within a chunk touches the rolling disc there, so once the best contact lies
+        // in the chunks searched, no later chunk can beat it.
+        let mut s0 = 0.0;
+        loop {
+            let s1 = (s0 + step).min(reach);
+            let lo = match turn {
+                Turn::Clockwise => theta - s1,
+                Turn::CounterClockwise => theta + s0,
+            };
+            let b = arc_box(c, big, lo, s1 - s0);
+            self.grid
+                .for_each_in_rect([b[0] - m, b[1] + m], [b[2] - m, b[3] + m], |e| {
+                    if same(&e, &on) {
+                        return;
                     }
-                }
-            });
-        if let Some(a) = circle::floor_entry_angle(c, big, r, turn) {
-            let d = circle::sweep(theta, a, turn);
-            if d < best {
-                best = d;
+                    let o = [e.disc.x, e.disc.y];
+                    if let Some(a) = circle::entry_angle(c, big, o, e.disc.r + r, turn) {
+                        // An entry just behind the start is one the disc already touches (exact
+                        // contacts of equal discs land on such ties): it blocks the roll at once.
+                        let d = circle::sweep(theta, a, turn);
+                        let d = if d > TAU - ANGLE_EPS { 0.0 } else { d };
+                        let wins = match hit {
+                            Some(Some(h)) => d < best || (d == best && e.id < h.id),
+                            _ => d <= best,
+                        };
+                        if wins {
+                            best = d;
+                            hit = Some(Some(e));
+                        }
+                    }
+                });
+            if s1 >= reach || (hit.is_some() && best <= s1) {
+                break;
+            }
+            s0 = s1;
+        }
+        if let Some(f) = floor {
+            if f < best {
+                best = f;
                 hit = Some(None);
             }
         }
@@ -283,7 +302,13 @@ impl RandomFall {
         self.grid
             .for_each_in_rect([q[0] - m, q[0] + m], [q[1] - m, q[1] + m], |e| {
                 let big = e.disc.r + r;
-                let gap = (e.disc.x - q[0]).hypot(e.disc.y - q[1]) - big;
+                let (dx, dy) = (e.disc.x - q[0], e.disc.y - q[1]);
+                // Far from touching (beyond rounding): skip the exact test.
+                let d2 = dx * dx + dy * dy;
+                if !(d2 < (big * (1.0 + 2e-9)).powi(2) && d2 > (big * (1.0 - 2e-9)).powi(2)) {
+                    return;
+                }
+                let gap = dx.hypot(dy) - big;
                 if gap.abs() <= 1e-9 * big && !touching.iter().any(|t| same(t, &e)) {
                     touching.push(e);
                 }
