@@ -65,9 +65,10 @@ pub enum Turn {
     CounterClockwise,
 }
 
-/// Angle of the point where travel along the circle `(c, big)` in direction `turn` enters the
-/// circle `(o, big_o)`, or `None` if the two circles do not cross.
-pub fn entry_angle(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64, turn: Turn) -> Option<f64> {
+/// Where the circles `(c, big)` and `(o, big_o)` cross: the separation `o − c`, its length, and
+/// the cosine of the angle at `c` between `o` and either crossing point; `None` if they do not
+/// cross.
+fn crossing(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64) -> Option<([f64; 2], f64, f64)> {
     let (dx, dy) = (o[0] - c[0], o[1] - c[1]);
     let d2 = dx * dx + dy * dy;
     let d = d2.sqrt();
@@ -75,11 +76,36 @@ pub fn entry_angle(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64, turn: Turn) -
         return None;
     }
     let cos_a = ((d2 + big * big - big_o * big_o) / (2.0 * d * big)).clamp(-1.0, 1.0);
+    Some(([dx, dy], d, cos_a))
+}
+
+/// Angle of the point where travel along the circle `(c, big)` in direction `turn` enters the
+/// circle `(o, big_o)`, or `None` if the two circles do not cross.
+pub fn entry_angle(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64, turn: Turn) -> Option<f64> {
+    let ([dx, dy], _, cos_a) = crossing(c, big, o, big_o)?;
     let alpha = cos_a.acos();
     let phi = dy.atan2(dx);
     Some(match turn {
         Turn::Clockwise => phi + alpha,
         Turn::CounterClockwise => phi - alpha,
+    })
+}
+
+/// Unit vector from `c` to the point of [`entry_angle`], without trigonometric calls (equal to
+/// `(cos, sin)` of that angle up to rounding), or `None` exactly when [`entry_angle`] is `None`.
+pub fn entry_direction(
+    c: [f64; 2],
+    big: f64,
+    o: [f64; 2],
+    big_o: f64,
+    turn: Turn,
+) -> Option<[f64; 2]> {
+    let ([dx, dy], d, cos_a) = crossing(c, big, o, big_o)?;
+    let sin_a = ((1.0 - cos_a) * (1.0 + cos_a)).sqrt();
+    let (ux, uy) = (dx / d, dy / d);
+    Some(match turn {
+        Turn::Clockwise => [ux * cos_a - uy * sin_a, uy * cos_a + ux * sin_a],
+        Turn::CounterClockwise => [ux * cos_a + uy * sin_a, uy * cos_a - ux * sin_a],
     })
 }
 
@@ -98,9 +124,18 @@ pub fn floor_entry_angle(c: [f64; 2], big: f64, line: f64, turn: Turn) -> Option
 
 /// How far (radians, in `[0, 2π)`) travel from `from` in direction `turn` goes to reach `to`.
 pub fn sweep(from: f64, to: f64, turn: Turn) -> f64 {
-    match turn {
-        Turn::Clockwise => (from - to).rem_euclid(TAU),
-        Turn::CounterClockwise => (to - from).rem_euclid(TAU),
+    let d = match turn {
+        Turn::Clockwise => from - to,
+        Turn::CounterClockwise => to - from,
+    };
+    // `rem_euclid` without its libm `fmod` call where that is the identity (|d| < 2π: fmod is
+    // exact, so the result is bit for bit the same).
+    if (0.0..TAU).contains(&d) {
+        d
+    } else if d > -TAU && d < 0.0 {
+        d + TAU
+    } else {
+        d.rem_euclid(TAU)
     }
 }
 
@@ -153,6 +188,12 @@ mod tests {
         let ccw = entry_angle(c, 1.0, o, 1.0, Turn::CounterClockwise).unwrap();
         assert!((cw - PI / 3.0).abs() < 1e-15);
         assert!((ccw + PI / 3.0).abs() < 1e-15);
+        for turn in [Turn::Clockwise, Turn::CounterClockwise] {
+            let a = entry_angle(c, 1.0, [0.3, 0.8], 0.7, turn).unwrap();
+            let u = entry_direction(c, 1.0, [0.3, 0.8], 0.7, turn).unwrap();
+            assert!((u[0] - a.cos()).abs() < 1e-15 && (u[1] - a.sin()).abs() < 1e-15);
+        }
+        assert!(entry_direction(c, 1.0, [3.0, 0.0], 1.0, Turn::Clockwise).is_none());
         let f = floor_entry_angle([0.0, 0.5], 1.0, 0.0, Turn::Clockwise).unwrap();
         assert!((f + PI / 6.0).abs() < 1e-15);
         assert!((sweep(TOP, f, Turn::Clockwise) - (PI / 2.0 + PI / 6.0)).abs() < 1e-15);

@@ -3,7 +3,7 @@
 //! regions (a vertical strip as wide as the falling disc, the band swept by a disc rolling on an
 //! arc): a region meets a disc exactly when it meets one of the disc's cells, whatever the
 //! disc's size, so a query near a small disc never wades through cells at the reach of the
-//! largest one. Memory is compact: 4 bytes per cell, 8 per (disc, cell) listing, the discs
+//! largest one. Memory is compact: 4 bytes per cell, 9 per (disc, cell) listing, the discs
 //! themselves.
 //!
 //! Queries return periodic *images* (as [`super::grid::Grid`] does): a disc is reported once per
@@ -15,6 +15,24 @@ use crate::geometry::Disc;
 
 /// End of a cell's list.
 const NIL: u32 = u32::MAX;
+
+/// Listing flags: the disc's first column, its first (lowest) row, its top row.
+const FIRST_COL: u8 = 1;
+const FIRST_ROW: u8 = 2;
+const TOP_ROW: u8 = 4;
+/// Listing flags: the listed column lies one box width left (right) of the disc's canonical
+/// columns, i.e. its bounding square crosses x = 0 (x = L).
+const WRAP_LEFT: u8 = 8;
+const WRAP_RIGHT: u8 = 16;
+
+/// One listing of a disc in a cell.
+#[derive(Clone, Copy, Debug)]
+struct Link {
+    /// The disc's id.
+    id: u32,
+    /// The next listing of the same cell (`NIL` at the end).
+    next: u32,
+}
 
 /// `⌊v⌋` as an integer (saturating for |v| ≥ 2^63), without a call to libm's `floor`.
 #[inline]
@@ -34,8 +52,10 @@ pub struct CoverGrid {
     discs: Vec<Disc>,
     /// First listing of each cell (row-major), `NIL` when empty.
     head: Vec<u32>,
-    /// Listings: disc id, next listing of the same cell.
-    links: Vec<[u32; 2]>,
+    /// Listings, chained per cell.
+    links: Vec<Link>,
+    /// Per listing, its `FIRST_COL | FIRST_ROW | TOP_ROW | WRAP_*` flags.
+    flags: Vec<u8>,
     /// Per column, the highest disc top (`y + r`) listed there (−∞ when none).
     col_top: Vec<f64>,
 }
@@ -58,6 +78,7 @@ impl CoverGrid {
             discs: Vec::with_capacity(diameters.len()),
             head: Vec::new(),
             links: Vec::with_capacity(listings),
+            flags: Vec::with_capacity(listings),
             col_top: vec![f64::NEG_INFINITY; ncols as usize],
         }
     }
@@ -91,7 +112,7 @@ impl CoverGrid {
 
     /// Store a disc (centre x in `[0, L)`) under the next id, `len()`.
     pub fn insert(&mut self, disc: Disc) {
-        let id = self.discs.len() as u32;
+        let id = u32::try_from(self.discs.len()).expect("cover grid: more than 2^32 discs");
         self.discs.push(disc);
         let (a0, a1) = (self.col(disc.x - disc.r), self.col(disc.x + disc.r));
         let (b0, b1) = (self.row(disc.y - disc.r), self.row(disc.y + disc.r));
@@ -104,40 +125,69 @@ impl CoverGrid {
             let col = kc.rem_euclid(self.ncols);
             let t = &mut self.col_top[col as usize];
             *t = t.max(top);
+            let wrap = if kc < 0 {
+                WRAP_LEFT
+            } else if kc >= self.ncols {
+                WRAP_RIGHT
+            } else {
+                0
+            };
+            let first_col = if kc == a0 { FIRST_COL } else { 0 };
             for row in b0..=b1 {
                 let cell = (row * self.ncols + col) as usize;
-                self.links.push([id, self.head[cell]]);
-                self.head[cell] = (self.links.len() - 1) as u32;
+                let flags = wrap
+                    | first_col
+                    | if row == b0 { FIRST_ROW } else { 0 }
+                    | if row == b1 { TOP_ROW } else { 0 };
+                let link = u32::try_from(self.links.len())
+                    .ok()
+                    .filter(|&l| l != NIL)
+                    .expect("cover grid: more than 2^32 - 1 listings");
+                self.links.push(Link {
+                    id,
+                    next: self.head[cell],
+                });
+                self.flags.push(flags);
+                self.head[cell] = link;
             }
         }
     }
 
-    /// Call `f` for every image, listed in cell `(row, kc)` (kc unwrapped), that is met there
-    /// for the first time by a query whose first column is `q0`, where `first_row(disc)` says
-    /// whether `row` is the first row of the query that meets the disc.
-    fn visit(
-        &self,
-        row: i64,
-        kc: i64,
-        q0: i64,
-        first_row: impl Fn(&Self, &Disc) -> bool,
-        f: &mut impl FnMut(Entry),
-    ) {
-        let col = kc.rem_euclid(self.ncols);
+    /// The unwrapped columns `q0..=q1` as (column in `[0, ncols)`, lap: multiple of the box
+    /// width to add), without a division per column.
+    fn columns(&self, q0: i64, q1: i64) -> impl Iterator<Item = (i64, i64)> {
+        let n = self.ncols;
+        let (mut col, mut lap) = (q0.rem_euclid(n), q0.div_euclid(n));
+        (q0..=q1).map(move |_| {
+            let here = (col, lap);
+            col += 1;
+            if col == n {
+                (col, lap) = (0, lap + 1);
+            }
+            here
+        })
+    }
+
+    /// Call `f` for every image listed in cell `(row, col)`, seen from lap `lap`, whose
+    /// listing flags include all of `need`.
+    fn visit(&self, row: i64, (col, lap): (i64, i64), need: u8, f: &mut impl FnMut(Entry)) {
         let mut link = self.head[(row * self.ncols + col) as usize];
         while link != NIL {
-            let [id, next] = self.links[link as usize];
+            let Link { id, next } = self.links[link as usize];
+            let flags = self.flags[link as usize];
             link = next;
-            let disc = self.discs[id as usize];
-            let a0 = self.col(disc.x - disc.r);
-            // The disc's listed column that is this cell's column.
-            let k = a0 + (col - a0).rem_euclid(self.ncols);
-            if (k == a0 || kc == q0) && first_row(self, &disc) {
-                let shift = ((kc - k) / self.ncols) as f64 * self.width;
+            if flags & need == need {
+                // The listing's unwrapped column is col − L, col or col + L.
+                let lap = match flags & (WRAP_LEFT | WRAP_RIGHT) {
+                    WRAP_LEFT => lap + 1,
+                    WRAP_RIGHT => lap - 1,
+                    _ => lap,
+                };
+                let disc = self.discs[id as usize];
                 f(Entry {
                     id,
                     disc: Disc {
-                        x: disc.x + shift,
+                        x: disc.x + lap as f64 * self.width,
                         ..disc
                     },
                 });
@@ -155,9 +205,11 @@ impl CoverGrid {
         let p0 = self.row(y[0]);
         let (q0, q1) = (self.col(x[0]), self.col(x[1]));
         for row in p0..=p1 {
-            for kc in q0..=q1 {
-                let first = |g: &Self, d: &Disc| row == p0 || row == g.row(d.y - d.r);
-                self.visit(row, kc, q0, first, &mut f);
+            // Report each image in the first cell of the query that lists it.
+            let need_row = if row == p0 { 0 } else { FIRST_ROW };
+            for (i, c) in self.columns(q0, q1).enumerate() {
+                let need = need_row | if i == 0 { 0 } else { FIRST_COL };
+                self.visit(row, c, need, &mut f);
             }
         }
     }
@@ -166,12 +218,12 @@ impl CoverGrid {
     /// over the strip) down to the floor, the images whose bounding squares meet the vertical
     /// strip `x[0] ≤ x ≤ x[1]`: `f(None, bound)` at the start of each row, where `bound` is a
     /// height that no disc top not yet reported reaches (∞ in the first row; return `true` to
-    /// stop), then
-    /// `f(Some(image), bound)` for each image first met in that row.
+    /// stop), then `f(Some(image), bound)` for each image first met in that row.
     pub fn scan_down(&self, x: [f64; 2], y_hi: f64, mut f: impl FnMut(Option<Entry>, f64) -> bool) {
         let (q0, q1) = (self.col(x[0]), self.col(x[1]));
-        let top = (q0..=q1)
-            .map(|kc| self.col_top[kc.rem_euclid(self.ncols) as usize])
+        let top = self
+            .columns(q0, q1)
+            .map(|(col, _)| self.col_top[col as usize])
             .fold(f64::NEG_INFINITY, f64::max);
         let y_hi = y_hi.min(top);
         if y_hi < 0.0 {
@@ -187,9 +239,10 @@ impl CoverGrid {
             if f(None, bound) {
                 return;
             }
-            let first = |g: &Self, d: &Disc| row == p1 || row == g.row(d.y + d.r);
-            for kc in q0..=q1 {
-                self.visit(row, kc, q0, first, &mut |e| {
+            let need_row = if row == p1 { 0 } else { TOP_ROW };
+            for (i, c) in self.columns(q0, q1).enumerate() {
+                let need = need_row | if i == 0 { 0 } else { FIRST_COL };
+                self.visit(row, c, need, &mut |e| {
                     f(Some(e), bound);
                 });
             }

@@ -13,7 +13,7 @@ use super::grid::Entry;
 use super::potential::Placement;
 use crate::geometry::{Disc, PeriodicBox, Support};
 use crate::rng::{self, PackRng};
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::{FRAC_PI_4, PI, TAU};
 
 /// Angles closer than this (radians) are the same contact.
 const ANGLE_EPS: f64 = 1e-9;
@@ -26,6 +26,10 @@ const CELL_PER_RMS_DIAMETER: f64 = 1.0;
 
 /// Arc length, in cells, of each chunk of a roll searched at once.
 const CHUNK_CELLS: f64 = 2.0;
+
+/// Margin of the pseudo-angle screen of roll contacts (far above rounding, far below the
+/// angle between distinct contacts that matters).
+const PSEUDO_TOL: f64 = 1e-6;
 
 /// Where a disc comes to rest: its centre and supports.
 type Rest = ([f64; 2], [Option<Support>; 2]);
@@ -51,6 +55,8 @@ enum Motion {
     },
     Roll {
         on: Entry,
+        /// Centre of the rolling disc, at angle `theta` on `on`'s dilated circle.
+        from: [f64; 2],
         theta: f64,
         turn: Turn,
     },
@@ -60,34 +66,54 @@ fn same(a: &Entry, b: &Entry) -> bool {
     a.id == b.id && (a.disc.x - b.disc.x).abs() < 1e-9
 }
 
+/// Diamond angle of the direction `v`: a trigonometry-free stand-in for its polar angle in
+/// `[0, 4)` (0 along +x, 1 along +y, …), increasing counter-clockwise.
+fn diamond(v: [f64; 2]) -> f64 {
+    let [x, y] = v;
+    if y >= 0.0 {
+        if x >= 0.0 {
+            y / (x + y)
+        } else {
+            1.0 - x / (y - x)
+        }
+    } else if x < 0.0 {
+        2.0 - y / (-x - y)
+    } else {
+        3.0 + x / (x - y)
+    }
+}
+
 /// Exact-tie order of first contacts in a fall: the higher centre, then the one further left.
 fn higher_left(a: &Entry, b: &Entry) -> bool {
     a.disc.y > b.disc.y || (a.disc.y == b.disc.y && a.disc.x < b.disc.x)
 }
 
-/// Bounding box `[x0, x1, y0, y1]` of the arc of the circle `(c, big)` from angle `lo`
-/// counter-clockwise over `len` radians.
-fn arc_box(c: [f64; 2], big: f64, lo: f64, len: f64) -> [f64; 4] {
-    let (p, q) = (circle::at(c, big, lo), circle::at(c, big, lo + len));
+/// Bounding box `[x0, x1, y0, y1]` of the arc of the circle `(c, big)` between the directions
+/// `u` and `v` (unit vectors from `c`) that spans at most a quarter turn, either way round.
+fn chunk_box(c: [f64; 2], big: f64, u: [f64; 2], v: [f64; 2]) -> [f64; 4] {
+    let (p, q) = ([u[0] * big, u[1] * big], [v[0] * big, v[1] * big]);
     let mut b = [
         p[0].min(q[0]),
         p[0].max(q[0]),
         p[1].min(q[1]),
         p[1].max(q[1]),
     ];
-    let k0 = (lo / FRAC_PI_2).ceil() as i64;
-    for k in k0..k0 + 4 {
-        if k as f64 * FRAC_PI_2 > lo + len {
-            break;
-        }
-        match k.rem_euclid(4) {
-            0 => b[1] = c[0] + big,
-            1 => b[3] = c[1] + big,
-            2 => b[0] = c[0] - big,
-            _ => b[2] = c[1] - big,
+    // A short arc reaches the circle's extreme in x (y) where it crosses the x (y) axis.
+    if u[1] * v[1] <= 0.0 {
+        if u[0] + v[0] > 0.0 {
+            b[1] = big;
+        } else {
+            b[0] = -big;
         }
     }
-    b
+    if u[0] * v[0] <= 0.0 {
+        if u[1] + v[1] > 0.0 {
+            b[3] = big;
+        } else {
+            b[2] = -big;
+        }
+    }
+    [b[0] + c[0], b[1] + c[0], b[2] + c[1], b[3] + c[1]]
 }
 
 impl RandomFall {
@@ -163,14 +189,24 @@ impl RandomFall {
                     Some((e, y)) if y > r => {
                         let turn = Self::side(x, e.disc.x, rng);
                         let theta = (y - e.disc.y).atan2(x - e.disc.x);
-                        motion = Motion::Roll { on: e, theta, turn };
+                        motion = Motion::Roll {
+                            on: e,
+                            from: [x, y],
+                            theta,
+                            turn,
+                        };
                     }
                     _ => {
                         done = Some(([x, r], [Some(Support::Floor), None]));
                         break;
                     }
                 },
-                Motion::Roll { on, theta, turn } => match self.roll(on, theta, turn, r, rng) {
+                Motion::Roll {
+                    on,
+                    from,
+                    theta,
+                    turn,
+                } => match self.roll(on, from, theta, turn, r, rng) {
                     Ok(m) => motion = m,
                     Err(rest) => {
                         done = Some(rest);
@@ -198,11 +234,13 @@ impl RandomFall {
         Placement { disc, supports }
     }
 
-    /// One roll on `on` from angle `theta`: the next motion, or the resting position. The
-    /// first contact along the way wins (exact ties: smallest id; a disc before the floor).
+    /// One roll on `on` from `from`, at angle `theta`: the next motion, or the resting
+    /// position. The first contact along the way wins (exact ties: smallest id; a disc before
+    /// the floor).
     fn roll(
         &mut self,
         on: Entry,
+        from: [f64; 2],
         theta: f64,
         turn: Turn,
         r: f64,
@@ -210,37 +248,73 @@ impl RandomFall {
     ) -> Result<Motion, Rest> {
         let c = [on.disc.x, on.disc.y];
         let big = on.disc.r + r;
-        let equator = match turn {
-            Turn::Clockwise => 0.0,
-            Turn::CounterClockwise => PI,
+        let (equator, ahead) = match turn {
+            Turn::Clockwise => (0.0, -1.0),
+            Turn::CounterClockwise => (PI, 1.0),
         };
         let eq = circle::sweep(theta, equator, turn);
         let floor =
             circle::floor_entry_angle(c, big, r, turn).map(|a| circle::sweep(theta, a, turn));
         // Nothing entered beyond the floor contact can come first.
         let reach = floor.map_or(eq, |f| f.min(eq));
-        let step = CHUNK_CELLS * self.grid.cell_width() / big;
+        // Directions from `c` (unit vectors, up to rounding) of the start and the end of reach.
+        let start = [(from[0] - c[0]) / big, (from[1] - c[1]) / big];
+        let end = match floor {
+            Some(f) if f < eq => {
+                let s = (r - c[1]) / big;
+                [-ahead * ((1.0 - s) * (1.0 + s)).sqrt(), s]
+            }
+            _ => [-ahead, 0.0],
+        };
         let m = r + self.margin;
         let mut best = eq;
         let mut hit: Option<Option<Entry>> = None;
+        // Pseudo-angle of travel from the start (monotone in the sweep, in [0, 4)) and its
+        // bound: the end of reach, then the best contact found.
+        let t_ps = diamond(start);
+        let pseudo = |u: [f64; 2]| {
+            let p = ahead * (diamond(u) - t_ps);
+            if p < 0.0 {
+                p + 4.0
+            } else {
+                p
+            }
+        };
+        let mut bound = if reach < PI { pseudo(end) } else { 4.0 };
         // Search the arc chunk by chunk in travel order, each chunk's band of reach `r`: a disc
         // entered within a chunk touches the rolling disc there, so once the best contact lies
         // in the chunks searched, no later chunk can beat it.
-        let mut s0 = 0.0;
+        let step = (CHUNK_CELLS * self.grid.cell_width() / big).min(FRAC_PI_4);
+        let rot = if reach > step {
+            let (sin, cos) = step.sin_cos();
+            [cos, ahead * sin]
+        } else {
+            [1.0, 0.0]
+        };
+        let (mut s0, mut u) = (0.0, start);
         loop {
             let s1 = (s0 + step).min(reach);
-            let lo = match turn {
-                Turn::Clockwise => theta - s1,
-                Turn::CounterClockwise => theta + s0,
+            let v = if s1 == reach {
+                end
+            } else {
+                [u[0] * rot[0] - u[1] * rot[1], u[0] * rot[1] + u[1] * rot[0]]
             };
-            let b = arc_box(c, big, lo, s1 - s0);
+            let b = chunk_box(c, big, u, v);
             self.grid
                 .for_each_in_rect([b[0] - m, b[1] + m], [b[2] - m, b[3] + m], |e| {
                     if same(&e, &on) {
                         return;
                     }
-                    let o = [e.disc.x, e.disc.y];
-                    if let Some(a) = circle::entry_angle(c, big, o, e.disc.r + r, turn) {
+                    let (o, big_o) = ([e.disc.x, e.disc.y], e.disc.r + r);
+                    // Cheap screen: an entry clearly beyond the best so far cannot win.
+                    let Some(w) = circle::entry_direction(c, big, o, big_o, turn) else {
+                        return;
+                    };
+                    let ps = pseudo(w);
+                    if ps > bound + PSEUDO_TOL && ps < 4.0 - PSEUDO_TOL {
+                        return;
+                    }
+                    if let Some(a) = circle::entry_angle(c, big, o, big_o, turn) {
                         // An entry just behind the start is one the disc already touches (exact
                         // contacts of equal discs land on such ties): it blocks the roll at once.
                         let d = circle::sweep(theta, a, turn);
@@ -251,6 +325,7 @@ impl RandomFall {
                         };
                         if wins {
                             best = d;
+                            bound = if d == 0.0 { 0.0 } else { ps };
                             hit = Some(Some(e));
                         }
                     }
@@ -258,7 +333,7 @@ impl RandomFall {
             if s1 >= reach || (hit.is_some() && best <= s1) {
                 break;
             }
-            s0 = s1;
+            (s0, u) = (s1, v);
         }
         if let Some(f) = floor {
             if f < best {
@@ -356,6 +431,7 @@ impl RandomFall {
         }
         Ok(Motion::Roll {
             on: pivot,
+            from: q,
             theta,
             turn,
         })
