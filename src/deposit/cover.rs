@@ -3,7 +3,7 @@
 //! regions (a vertical strip as wide as the falling disc, the band swept by a disc rolling on an
 //! arc): a region meets a disc exactly when it meets one of the disc's cells, whatever the
 //! disc's size, so a query near a small disc never wades through cells at the reach of the
-//! largest one. Memory is compact: 4 bytes per cell, 9 per (disc, cell) listing, the discs
+//! largest one. Memory is compact: 4 bytes per cell, 12 per (disc, cell) listing, the discs
 //! themselves.
 //!
 //! Queries return periodic *images* (as [`super::grid::Grid`] does): a disc is reported once per
@@ -32,6 +32,8 @@ struct Link {
     id: u32,
     /// The next listing of the same cell (`NIL` at the end).
     next: u32,
+    /// `FIRST_COL | FIRST_ROW | TOP_ROW | WRAP_*`.
+    flags: u8,
 }
 
 /// `⌊v⌋` as an integer (saturating for |v| ≥ 2^63), without a call to libm's `floor`.
@@ -54,8 +56,6 @@ pub struct CoverGrid {
     head: Vec<u32>,
     /// Listings, chained per cell.
     links: Vec<Link>,
-    /// Per listing, its `FIRST_COL | FIRST_ROW | TOP_ROW | WRAP_*` flags.
-    flags: Vec<u8>,
     /// Per column, the highest disc top (`y + r`) listed there (−∞ when none).
     col_top: Vec<f64>,
 }
@@ -78,7 +78,6 @@ impl CoverGrid {
             discs: Vec::with_capacity(diameters.len()),
             head: Vec::new(),
             links: Vec::with_capacity(listings),
-            flags: Vec::with_capacity(listings),
             col_top: vec![f64::NEG_INFINITY; ncols as usize],
         }
     }
@@ -146,8 +145,8 @@ impl CoverGrid {
                 self.links.push(Link {
                     id,
                     next: self.head[cell],
+                    flags,
                 });
-                self.flags.push(flags);
                 self.head[cell] = link;
             }
         }
@@ -173,8 +172,7 @@ impl CoverGrid {
     fn visit(&self, row: i64, (col, lap): (i64, i64), need: u8, f: &mut impl FnMut(Entry)) {
         let mut link = self.head[(row * self.ncols + col) as usize];
         while link != NIL {
-            let Link { id, next } = self.links[link as usize];
-            let flags = self.flags[link as usize];
+            let Link { id, next, flags } = self.links[link as usize];
             link = next;
             if flags & need == need {
                 // The listing's unwrapped column is col − L, col or col + L.
