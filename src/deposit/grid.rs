@@ -228,37 +228,6 @@ impl Grid {
             }
         }
     }
-
-    /// Visit, level by level, rows from the one holding height `y_hi` down to the floor over
-    /// the columns within `extra` plus the level's largest radius of `x`: `f(None, bound)` at the
-    /// start of each row, where `bound` is the highest any disc top of that row can reach
-    /// (return `true` to stop that level), then `f(Some(image), bound)` for each disc of it.
-    pub fn scan_down(
-        &self,
-        x: f64,
-        extra: f64,
-        y_hi: f64,
-        mut f: impl FnMut(Option<Entry>, f64) -> bool,
-    ) {
-        for l in &self.levels {
-            if l.top_row < 0 {
-                continue;
-            }
-            let m = extra + l.r_max;
-            let c0 = ((x - m) / l.cw).floor() as i64;
-            let c1 = ((x + m) / l.cw).floor() as i64;
-            for row in (0..=l.row(y_hi + m).min(l.top_row)).rev() {
-                let bound = (row + 1) as f64 * l.cw + l.r_max;
-                if f(None, bound) {
-                    break;
-                }
-                l.scan(row, c0, c1, &mut |e| {
-                    f(Some(e), bound);
-                    false
-                });
-            }
-        }
-    }
 }
 
 #[cfg(test)]
