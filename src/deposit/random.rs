@@ -6,6 +6,11 @@
 //! other support, whose contact lies above the centre (a disc wedged under an overhang) — the
 //! disc stays there: it cannot move without overlap. Such placements are counted
 //! ([`RandomFall::wedged`]).
+//!
+//! Search: discs live in a [`CoverGrid`]; a fall scans the strip under the disc from the local
+//! top down, a roll searches its arc chunk by chunk in travel order and stops at the first
+//! chunk holding the best contact. Exact ties: a fall takes the higher centre, then the left
+//! one; a roll the smaller id, a disc before the floor.
 
 use super::circle::{self, Turn};
 use super::cover::CoverGrid;
