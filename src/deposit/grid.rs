@@ -1,11 +1,10 @@
-//! A multi-level uniform grid of disc centres over the periodic box, growing upward with the
-//! bed.
+//! A uniform grid of disc centres over the periodic box, growing upward with the bed: the
+//! front of the potential-based protocol (one surface layer of discs, sparse at every radius).
 //!
-//! Discs are binned by radius into levels (each level's radii within a factor 2), each level a
-//! grid with cells about one of its largest diameters wide, so a query near a small disc does
-//! not wade through thousands of small discs at the reach of the largest one: every query says
-//! how far beyond a disc's own radius it reaches (`extra`), and each level widens that by its own
-//! largest radius only.
+//! Cells are one largest diameter wide; every query says how far beyond a disc's own radius it
+//! reaches (`extra`) and is widened by the largest radius. Rows are scanned only up to the
+//! highest occupied row of the queried columns, so a vertical query above a valley costs the
+//! local height of the bed, not that of its highest peak.
 //!
 //! Queries return periodic *images*: a disc is reported once for every image whose centre lies
 //! in the queried x-range, with its x shifted by a multiple of the box width, so callers work in
@@ -24,7 +23,7 @@ pub struct Entry {
 
 /// Discs with radii up to `r_max` in cells `cw` wide, `ncols` across the box.
 #[derive(Debug)]
-struct Level {
+pub struct Grid {
     r_max: f64,
     width: f64,
     ncols: i64,
@@ -33,10 +32,12 @@ struct Level {
     top_row: i64,
     /// Highest row ever occupied in each column (−1: none).
     col_top: Vec<i64>,
+    len: usize,
 }
 
-impl Level {
-    fn new(width: f64, r_max: f64) -> Self {
+impl Grid {
+    /// An empty grid over a box of width `width` for discs with radii up to `r_max`.
+    pub fn new(width: f64, r_max: f64) -> Self {
         let ncols = ((width / (2.0 * r_max)).floor() as i64).max(1);
         Self {
             r_max,
@@ -46,6 +47,7 @@ impl Level {
             cells: Vec::new(),
             top_row: -1,
             col_top: vec![-1; ncols as usize],
+            len: 0,
         }
     }
 
@@ -61,8 +63,24 @@ impl Level {
         (row * self.ncols + col) as usize
     }
 
-    fn insert(&mut self, e: Entry) {
-        let (row, col) = (self.row(e.disc.y), self.col(e.disc.x));
+    /// Number of discs stored.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether no disc is stored.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// A height above every stored disc centre (0 when empty).
+    pub fn top(&self) -> f64 {
+        (self.top_row + 1) as f64 * self.cw
+    }
+
+    /// Store disc `id` (centre x in `[0, L)`).
+    pub fn insert(&mut self, id: u32, disc: Disc) {
+        let (row, col) = (self.row(disc.y), self.col(disc.x));
         let need = ((row + 1) * self.ncols) as usize;
         if self.cells.len() < need {
             self.cells.resize_with(need, Vec::new);
@@ -70,10 +88,12 @@ impl Level {
         self.top_row = self.top_row.max(row);
         self.col_top[col as usize] = self.col_top[col as usize].max(row);
         let i = self.index(row, col);
-        self.cells[i].push(e);
+        self.cells[i].push(Entry { id, disc });
+        self.len += 1;
     }
 
-    fn remove(&mut self, id: u32, disc: Disc) -> bool {
+    /// Remove disc `id`, stored with centre `disc`; returns whether it was there.
+    pub fn remove(&mut self, id: u32, disc: Disc) -> bool {
         let i = self.index(self.row(disc.y), self.col(disc.x));
         let Some(cell) = self.cells.get_mut(i) else {
             return false;
@@ -85,6 +105,7 @@ impl Level {
         if cell.is_empty() {
             cell.shrink_to_fit();
         }
+        self.len -= 1;
         true
     }
 
@@ -114,88 +135,6 @@ impl Level {
         false
     }
 
-    fn any_rect(
-        &self,
-        x: [f64; 2],
-        y: [f64; 2],
-        extra: f64,
-        f: &mut impl FnMut(Entry) -> bool,
-    ) -> bool {
-        let m = extra + self.r_max;
-        if self.top_row < 0 || y[1] + m < 0.0 {
-            return false;
-        }
-        let c0 = ((x[0] - m) / self.cw).floor() as i64;
-        let c1 = ((x[1] + m) / self.cw).floor() as i64;
-        let r1 = self.row(y[1] + m).min(self.top_in(c0, c1));
-        (self.row(y[0] - m)..=r1).any(|row| self.scan(row, c0, c1, f))
-    }
-}
-
-/// The grid: one [`Level`] per factor 2 of radius.
-#[derive(Debug)]
-pub struct Grid {
-    levels: Vec<Level>,
-    r_max: f64,
-    len: usize,
-}
-
-impl Grid {
-    /// An empty grid over a box of width `width` for discs with radii in `[r_min, r_max]`.
-    pub fn new(width: f64, r_min: f64, r_max: f64) -> Self {
-        let n = ((r_max / r_min.max(r_max * 1e-6)).log2().floor() as usize + 1).min(24);
-        let levels = (0..n)
-            .map(|k| Level::new(width, r_max / (1u64 << k) as f64))
-            .collect();
-        Self {
-            levels,
-            r_max,
-            len: 0,
-        }
-    }
-
-    fn level_of(&self, r: f64) -> usize {
-        let k = (self.r_max / r).log2().floor();
-        if k.is_finite() && k > 0.0 {
-            (k as usize).min(self.levels.len() - 1)
-        } else {
-            0
-        }
-    }
-
-    /// Number of discs stored.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    /// Whether no disc is stored.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
-    /// A height above every stored disc centre (0 when empty).
-    pub fn top(&self) -> f64 {
-        self.levels
-            .iter()
-            .map(|l| (l.top_row + 1) as f64 * l.cw)
-            .fold(0.0, f64::max)
-    }
-
-    /// Store disc `id` (centre x in `[0, L)`).
-    pub fn insert(&mut self, id: u32, disc: Disc) {
-        let k = self.level_of(disc.r);
-        self.levels[k].insert(Entry { id, disc });
-        self.len += 1;
-    }
-
-    /// Remove disc `id`, stored with centre `disc`; returns whether it was there.
-    pub fn remove(&mut self, id: u32, disc: Disc) -> bool {
-        let k = self.level_of(disc.r);
-        let removed = self.levels[k].remove(id, disc);
-        self.len -= removed as usize;
-        removed
-    }
-
     /// Call `f` for every image of every disc whose centre lies within `extra` plus its own
     /// radius of the rectangle `x × y` (and possibly a little beyond: callers test exact
     /// distances), until `f` returns `true`; returns whether it did.
@@ -206,7 +145,14 @@ impl Grid {
         extra: f64,
         mut f: impl FnMut(Entry) -> bool,
     ) -> bool {
-        self.levels.iter().any(|l| l.any_rect(x, y, extra, &mut f))
+        let m = extra + self.r_max;
+        if self.top_row < 0 || y[1] + m < 0.0 {
+            return false;
+        }
+        let c0 = ((x[0] - m) / self.cw).floor() as i64;
+        let c1 = ((x[1] + m) / self.cw).floor() as i64;
+        let r1 = self.row(y[1] + m).min(self.top_in(c0, c1));
+        (self.row(y[0] - m)..=r1).any(|row| self.scan(row, c0, c1, &mut f))
     }
 
     /// [`Grid::any_rect`] visiting every disc.
@@ -230,48 +176,15 @@ impl Grid {
     /// Call `f` once for every disc (canonical x in `[0, L)`) whose centre lies within `extra`
     /// plus its radius of the band `y0 ≤ y ≤ y1`.
     pub fn for_each_in_band(&self, y0: f64, y1: f64, extra: f64, mut f: impl FnMut(Entry)) {
-        for l in &self.levels {
-            if l.top_row < 0 {
-                continue;
-            }
-            let m = extra + l.r_max;
-            for row in l.row(y0 - m)..=l.row(y1 + m).min(l.top_row) {
-                l.scan(row, 0, l.ncols - 1, &mut |e| {
-                    f(e);
-                    false
-                });
-            }
+        if self.top_row < 0 {
+            return;
         }
-    }
-
-    /// Visit, level by level, rows from the one holding height `y_hi` down to the floor over
-    /// the columns within `extra` plus the level's largest radius of `x`: `f(None, bound)` at the
-    /// start of each row, where `bound` is the highest any disc top of that row can reach
-    /// (return `true` to stop that level), then `f(Some(image), bound)` for each disc of it.
-    pub fn scan_down(
-        &self,
-        x: f64,
-        extra: f64,
-        y_hi: f64,
-        mut f: impl FnMut(Option<Entry>, f64) -> bool,
-    ) {
-        for l in &self.levels {
-            if l.top_row < 0 {
-                continue;
-            }
-            let m = extra + l.r_max;
-            let c0 = ((x - m) / l.cw).floor() as i64;
-            let c1 = ((x + m) / l.cw).floor() as i64;
-            for row in (0..=l.row(y_hi + m).min(l.top_in(c0, c1))).rev() {
-                let bound = (row + 1) as f64 * l.cw + l.r_max;
-                if f(None, bound) {
-                    break;
-                }
-                l.scan(row, c0, c1, &mut |e| {
-                    f(Some(e), bound);
-                    false
-                });
-            }
+        let m = extra + self.r_max;
+        for row in self.row(y0 - m)..=self.row(y1 + m).min(self.top_row) {
+            self.scan(row, 0, self.ncols - 1, &mut |e| {
+                f(e);
+                false
+            });
         }
     }
 }
@@ -282,7 +195,7 @@ mod tests {
 
     #[test]
     fn images_across_the_periodic_edge() {
-        let mut g = Grid::new(10.0, 0.5, 0.5);
+        let mut g = Grid::new(10.0, 0.5);
         g.insert(
             0,
             Disc {
@@ -320,7 +233,7 @@ mod tests {
 
     #[test]
     fn narrow_box_reports_every_image() {
-        let mut g = Grid::new(2.0, 0.5, 0.5);
+        let mut g = Grid::new(2.0, 0.5);
         g.insert(
             0,
             Disc {
@@ -336,8 +249,8 @@ mod tests {
     }
 
     #[test]
-    fn small_and_large_discs_live_on_their_levels() {
-        let mut g = Grid::new(100.0, 0.01, 0.5);
+    fn small_and_large_discs_are_found_and_removed() {
+        let mut g = Grid::new(100.0, 0.5);
         g.insert(
             0,
             Disc {
@@ -382,5 +295,21 @@ mod tests {
                 r: 0.02
             }
         ));
+    }
+
+    /// Rows are cut at the highest occupied row of the queried columns, never below a disc.
+    #[test]
+    fn vertical_query_sees_the_highest_disc_of_its_columns() {
+        let mut g = Grid::new(20.0, 0.5);
+        let disc = |x, y| Disc { x, y, r: 0.5 };
+        g.insert(0, disc(3.0, 0.5));
+        g.insert(1, disc(3.2, 9.5));
+        g.insert(2, disc(15.0, 30.5));
+        let mut seen = Vec::new();
+        g.for_each_rect([3.1, 3.1], [0.0, g.top()], 0.0, |e| seen.push(e.id));
+        seen.sort_unstable();
+        assert_eq!(seen, vec![0, 1]);
+        assert!(!g.any_rect([19.9, 19.9], [0.0, g.top()], 0.0, |e| e.id == 2));
+        assert!(g.any_rect([16.0, 16.0], [20.0, g.top()], 0.0, |e| e.id == 2));
     }
 }

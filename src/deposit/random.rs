@@ -6,13 +6,19 @@
 //! other support, whose contact lies above the centre (a disc wedged under an overhang) — the
 //! disc stays there: it cannot move without overlap. Such placements are counted
 //! ([`RandomFall::wedged`]).
+//!
+//! Search: discs live in a [`CoverGrid`]; a fall scans the strip under the disc from the local
+//! top down, a roll searches its arc chunk by chunk in travel order and stops at the first
+//! chunk holding the best contact. Exact ties: a fall takes the higher centre, then the left
+//! one; a roll the smaller id, a disc before the floor.
 
 use super::circle::{self, Turn};
-use super::grid::{Entry, Grid};
+use super::cover::CoverGrid;
+use super::grid::Entry;
 use super::potential::Placement;
 use crate::geometry::{Disc, PeriodicBox, Support};
 use crate::rng::{self, PackRng};
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::{FRAC_PI_4, PI, TAU};
 
 /// Angles closer than this (radians) are the same contact.
 const ANGLE_EPS: f64 = 1e-9;
@@ -20,11 +26,28 @@ const ANGLE_EPS: f64 = 1e-9;
 /// Most fall/roll steps for one disc before it is left where it is.
 const MAX_STEPS: usize = 10_000;
 
+/// Cell width of the cover grid in root-mean-square diameters: about one disc per cell.
+const CELL_PER_RMS_DIAMETER: f64 = 1.0;
+
+/// Arc length, in cells, of each chunk of a roll searched at once.
+const CHUNK_CELLS: f64 = 2.0;
+
+/// Margin of the pseudo-angle screen of roll contacts (far above rounding, far below the
+/// angle between distinct contacts that matters).
+const PSEUDO_TOL: f64 = 1e-6;
+
+/// Where a disc comes to rest: its centre and supports.
+type Rest = ([f64; 2], [Option<Support>; 2]);
+
 /// State of a random-protocol deposition.
 #[derive(Debug)]
 pub struct RandomFall {
     bx: PeriodicBox,
-    grid: Grid,
+    grid: CoverGrid,
+    /// Slack added to every query region (a length far below any disc, above rounding).
+    margin: f64,
+    /// Scratch list of the discs touching a resting position.
+    touching: Vec<Entry>,
     wedged: u64,
 }
 
@@ -37,6 +60,8 @@ enum Motion {
     },
     Roll {
         on: Entry,
+        /// Centre of the rolling disc, at angle `theta` on `on`'s dilated circle.
+        from: [f64; 2],
         theta: f64,
         turn: Turn,
     },
@@ -46,12 +71,68 @@ fn same(a: &Entry, b: &Entry) -> bool {
     a.id == b.id && (a.disc.x - b.disc.x).abs() < 1e-9
 }
 
+/// Diamond angle of the direction `v`: a trigonometry-free stand-in for its polar angle in
+/// `[0, 4)` (0 along +x, 1 along +y, …), increasing counter-clockwise.
+fn diamond(v: [f64; 2]) -> f64 {
+    let [x, y] = v;
+    if y >= 0.0 {
+        if x >= 0.0 {
+            y / (x + y)
+        } else {
+            1.0 - x / (y - x)
+        }
+    } else if x < 0.0 {
+        2.0 - y / (-x - y)
+    } else {
+        3.0 + x / (x - y)
+    }
+}
+
+/// Exact-tie order of first contacts in a fall: the higher centre, then the one further left.
+fn higher_left(a: &Entry, b: &Entry) -> bool {
+    a.disc.y > b.disc.y || (a.disc.y == b.disc.y && a.disc.x < b.disc.x)
+}
+
+/// Bounding box `[x0, x1, y0, y1]` of the arc of the circle `(c, big)` between the directions
+/// `u` and `v` (unit vectors from `c`) that spans at most a quarter turn, either way round.
+fn chunk_box(c: [f64; 2], big: f64, u: [f64; 2], v: [f64; 2]) -> [f64; 4] {
+    let (p, q) = ([u[0] * big, u[1] * big], [v[0] * big, v[1] * big]);
+    let mut b = [
+        p[0].min(q[0]),
+        p[0].max(q[0]),
+        p[1].min(q[1]),
+        p[1].max(q[1]),
+    ];
+    // A short arc reaches the circle's extreme in x (y) where it crosses the x (y) axis.
+    if u[1] * v[1] <= 0.0 {
+        if u[0] + v[0] > 0.0 {
+            b[1] = big;
+        } else {
+            b[0] = -big;
+        }
+    }
+    if u[0] * v[0] <= 0.0 {
+        if u[1] + v[1] > 0.0 {
+            b[3] = big;
+        } else {
+            b[2] = -big;
+        }
+    }
+    [b[0] + c[0], b[1] + c[0], b[2] + c[1], b[3] + c[1]]
+}
+
 impl RandomFall {
-    /// An empty bed of width `width` for discs with radii in `[r_min, r_max]`.
-    pub fn new(width: f64, r_min: f64, r_max: f64) -> Self {
+    /// An empty bed of width `width` for the discs of `diameters` (same unit).
+    pub fn new(width: f64, diameters: &[f64]) -> Self {
+        let n = diameters.len();
+        let d_max = diameters.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
+        let rms = (diameters.iter().map(|d| d * d).sum::<f64>() / n.max(1) as f64).sqrt();
+        let cell = (CELL_PER_RMS_DIAMETER * rms).clamp(1e-6 * d_max, d_max);
         Self {
             bx: PeriodicBox::new(width),
-            grid: Grid::new(width, r_min, r_max),
+            grid: CoverGrid::new(width, cell, diameters),
+            margin: 1e-8 * d_max,
+            touching: Vec::new(),
             wedged: 0,
         }
     }
@@ -69,14 +150,16 @@ impl RandomFall {
         }
     }
 
-    /// First contact of a disc of radius `r` falling at `x` from height `from_y`.
+    /// First contact of a disc of radius `r` falling at `x` from height `from_y`: the highest
+    /// cap at or below `from_y` (exact ties: [`higher_left`]).
     fn fall(&self, x: f64, from_y: f64, skip: Option<Entry>, r: f64) -> Option<(Entry, f64)> {
         let mut best: Option<(Entry, f64)> = None;
         let limit = from_y + 1e-12 * (1.0 + from_y.abs().min(1e300));
+        let m = self.margin;
         self.grid
-            .scan_down(x, r, from_y.min(self.grid.top()), |e, bound| {
+            .scan_down([x - r - m, x + r + m], limit, |e, bound| {
                 let Some(e) = e else {
-                    return best.is_some_and(|(_, y)| bound + r < y);
+                    return best.is_some_and(|(_, y)| y > bound + r + m);
                 };
                 if skip.is_some_and(|s| same(&s, &e)) {
                     return false;
@@ -85,7 +168,9 @@ impl RandomFall {
                 let dx = x - e.disc.x;
                 if dx.abs() < big {
                     let cap = e.disc.y + (big * big - dx * dx).sqrt();
-                    if cap <= limit && best.is_none_or(|(_, y)| cap > y) {
+                    if cap <= limit
+                        && best.is_none_or(|(b, y)| cap > y || (cap == y && higher_left(&e, &b)))
+                    {
                         best = Some((e, cap));
                     }
                 }
@@ -109,14 +194,24 @@ impl RandomFall {
                     Some((e, y)) if y > r => {
                         let turn = Self::side(x, e.disc.x, rng);
                         let theta = (y - e.disc.y).atan2(x - e.disc.x);
-                        motion = Motion::Roll { on: e, theta, turn };
+                        motion = Motion::Roll {
+                            on: e,
+                            from: [x, y],
+                            theta,
+                            turn,
+                        };
                     }
                     _ => {
                         done = Some(([x, r], [Some(Support::Floor), None]));
                         break;
                     }
                 },
-                Motion::Roll { on, theta, turn } => match self.roll(on, theta, turn, r, rng) {
+                Motion::Roll {
+                    on,
+                    from,
+                    theta,
+                    turn,
+                } => match self.roll(on, from, theta, turn, r, rng) {
                     Ok(m) => motion = m,
                     Err(rest) => {
                         done = Some(rest);
@@ -140,47 +235,114 @@ impl RandomFall {
             y: p[1],
             r,
         };
-        self.grid.insert(self.grid.len() as u32, disc);
+        self.grid.insert(disc);
         Placement { disc, supports }
     }
 
-    /// One roll on `on` from angle `theta`: the next motion, or the resting position.
-    #[allow(clippy::type_complexity)]
+    /// One roll on `on` from `from`, at angle `theta`: the next motion, or the resting
+    /// position. The first contact along the way wins (exact ties: smallest id; a disc before
+    /// the floor).
     fn roll(
         &mut self,
         on: Entry,
+        from: [f64; 2],
         theta: f64,
         turn: Turn,
         r: f64,
         rng: &mut PackRng,
-    ) -> Result<Motion, ([f64; 2], [Option<Support>; 2])> {
+    ) -> Result<Motion, Rest> {
         let c = [on.disc.x, on.disc.y];
         let big = on.disc.r + r;
-        let equator = match turn {
-            Turn::Clockwise => 0.0,
-            Turn::CounterClockwise => PI,
+        let (equator, ahead) = match turn {
+            Turn::Clockwise => (0.0, -1.0),
+            Turn::CounterClockwise => (PI, 1.0),
         };
-        let mut best = circle::sweep(theta, equator, turn);
+        let eq = circle::sweep(theta, equator, turn);
+        let floor =
+            circle::floor_entry_angle(c, big, r, turn).map(|a| circle::sweep(theta, a, turn));
+        // Nothing entered beyond the floor contact can come first.
+        let reach = floor.map_or(eq, |f| f.min(eq));
+        // Directions from `c` (unit vectors, up to rounding) of the start and the end of reach.
+        let start = [(from[0] - c[0]) / big, (from[1] - c[1]) / big];
+        let end = match floor {
+            Some(f) if f < eq => {
+                let s = (r - c[1]) / big;
+                [-ahead * ((1.0 - s) * (1.0 + s)).sqrt(), s]
+            }
+            _ => [-ahead, 0.0],
+        };
+        let m = r + self.margin;
+        let mut best = eq;
         let mut hit: Option<Option<Entry>> = None;
-        self.grid.for_each_near(c[0], c[1], big + r, |e| {
-            if same(&e, &on) {
-                return;
+        // Pseudo-angle of travel from the start (monotone in the sweep, in [0, 4)) and its
+        // bound: the end of reach, then the best contact found.
+        let t_ps = diamond(start);
+        let pseudo = |u: [f64; 2]| {
+            let p = ahead * (diamond(u) - t_ps);
+            if p < 0.0 {
+                p + 4.0
+            } else {
+                p
             }
-            if let Some(a) = circle::entry_angle(c, big, [e.disc.x, e.disc.y], e.disc.r + r, turn) {
-                // An entry just behind the start is one the disc already touches (exact contacts
-                // of equal discs land on such ties): it blocks the roll at once.
-                let d = circle::sweep(theta, a, turn);
-                let d = if d > TAU - ANGLE_EPS { 0.0 } else { d };
-                if d <= best {
-                    best = d;
-                    hit = Some(Some(e));
-                }
+        };
+        let mut bound = if reach < PI { pseudo(end) } else { 4.0 };
+        // Search the arc chunk by chunk in travel order, each chunk's band of reach `r`: a disc
+        // entered within a chunk touches the rolling disc there, so once the best contact lies
+        // in the chunks searched, no later chunk can beat it.
+        let step = (CHUNK_CELLS * self.grid.cell_width() / big).min(FRAC_PI_4);
+        let rot = if reach > step {
+            let (sin, cos) = step.sin_cos();
+            [cos, ahead * sin]
+        } else {
+            [1.0, 0.0]
+        };
+        let (mut s0, mut u) = (0.0, start);
+        loop {
+            let s1 = (s0 + step).min(reach);
+            let v = if s1 == reach {
+                end
+            } else {
+                [u[0] * rot[0] - u[1] * rot[1], u[0] * rot[1] + u[1] * rot[0]]
+            };
+            let b = chunk_box(c, big, u, v);
+            self.grid
+                .for_each_in_rect([b[0] - m, b[1] + m], [b[2] - m, b[3] + m], |e| {
+                    if same(&e, &on) {
+                        return;
+                    }
+                    let (o, big_o) = ([e.disc.x, e.disc.y], e.disc.r + r);
+                    // Cheap screen: an entry clearly beyond the best so far cannot win.
+                    let Some(w) = circle::entry_direction(c, big, o, big_o, turn) else {
+                        return;
+                    };
+                    let ps = pseudo(w);
+                    if ps > bound + PSEUDO_TOL && ps < 4.0 - PSEUDO_TOL {
+                        return;
+                    }
+                    if let Some(a) = circle::entry_angle(c, big, o, big_o, turn) {
+                        // An entry just behind the start is one the disc already touches (exact
+                        // contacts of equal discs land on such ties): it blocks the roll at once.
+                        let d = circle::sweep(theta, a, turn);
+                        let d = if d > TAU - ANGLE_EPS { 0.0 } else { d };
+                        let wins = match hit {
+                            Some(Some(h)) => d < best || (d == best && e.id < h.id),
+                            _ => d <= best,
+                        };
+                        if wins {
+                            best = d;
+                            bound = if d == 0.0 { 0.0 } else { ps };
+                            hit = Some(Some(e));
+                        }
+                    }
+                });
+            if s1 >= reach || (hit.is_some() && best <= s1) {
+                break;
             }
-        });
-        if let Some(a) = circle::floor_entry_angle(c, big, r, turn) {
-            let d = circle::sweep(theta, a, turn);
-            if d < best {
-                best = d;
+            (s0, u) = (s1, v);
+        }
+        if let Some(f) = floor {
+            if f < best {
+                best = f;
                 hit = Some(None);
             }
         }
@@ -212,16 +374,27 @@ impl RandomFall {
         k: Entry,
         r: f64,
         rng: &mut PackRng,
-    ) -> Result<Motion, ([f64; 2], [Option<Support>; 2])> {
-        let mut touching = vec![on, k];
-        self.grid.for_each_near(q[0], q[1], r, |e| {
-            let big = e.disc.r + r;
-            let gap = (e.disc.x - q[0]).hypot(e.disc.y - q[1]) - big;
-            if gap.abs() <= 1e-9 * big && !touching.iter().any(|t| same(t, &e)) {
-                touching.push(e);
-            }
-        });
+    ) -> Result<Motion, Rest> {
+        let touching = &mut self.touching;
+        touching.clear();
+        touching.extend([on, k]);
+        let m = r + self.margin;
+        self.grid
+            .for_each_in_rect([q[0] - m, q[0] + m], [q[1] - m, q[1] + m], |e| {
+                let big = e.disc.r + r;
+                let (dx, dy) = (e.disc.x - q[0], e.disc.y - q[1]);
+                // Far from touching (beyond rounding): skip the exact test.
+                let d2 = dx * dx + dy * dy;
+                if !(d2 < (big * (1.0 + 2e-9)).powi(2) && d2 > (big * (1.0 - 2e-9)).powi(2)) {
+                    return;
+                }
+                let gap = dx.hypot(dy) - big;
+                if gap.abs() <= 1e-9 * big && !touching.iter().any(|t| same(t, &e)) {
+                    touching.push(e);
+                }
+            });
         touching[2..].sort_by_key(|e| e.id);
+        let touching = &self.touching;
         let support = |e: &Entry| Some(Support::Disc(e.id));
         for (i, a) in touching.iter().enumerate() {
             for b in &touching[i + 1..] {
@@ -263,6 +436,7 @@ impl RandomFall {
         }
         Ok(Motion::Roll {
             on: pivot,
+            from: q,
             theta,
             turn,
         })

@@ -286,7 +286,7 @@ mod tests {
     use super::*;
 
     fn grid(discs: &[Disc], width: f64) -> Grid {
-        let mut g = Grid::new(width, 0.005, 0.5);
+        let mut g = Grid::new(width, 0.5);
         for (i, d) in discs.iter().enumerate() {
             g.insert(i as u32, *d);
         }
