@@ -2,11 +2,12 @@
 //! no overlap (periodic in x), nothing below the floor, every disc stable on earlier supports by
 //! the SPEC's rule, recorded supports touching, and the same seed giving bit-identical output.
 
+mod sample;
+
 use polypack::deposit::circle::{contact_point, entry_angle, is_stable, sweep, Turn};
 use polypack::deposit::{DepositError, Deposition, Protocol};
 use polypack::geometry::{Disc, Particle, PeriodicBox, Support};
-use polypack::psd::{Psd, PsdParams, Spacing};
-use polypack::rng;
+use polypack::psd::Spacing;
 use proptest::prelude::*;
 
 fn run(
@@ -18,21 +19,7 @@ fn run(
     width: f64,
     seed: u64,
 ) -> Result<Vec<Particle>, DepositError> {
-    let params = PsdParams {
-        span,
-        a,
-        b,
-        d_max: 1.0,
-        classes: 4,
-        spacing: Spacing::Geometric,
-        per_class_min: 1,
-        n_min: n as u64,
-        n_max: 10_000_000,
-    };
-    let psd = Psd::new(params)?;
-    let mut rng = rng::from_seed(seed);
-    let mut d = psd.sample(&mut rng);
-    d.truncate(n);
+    let (d, rng) = sample::diameters(span, a, b, Spacing::Geometric, n, seed)?;
     Deposition::with_diameters(protocol, width, d, rng).collect()
 }
 

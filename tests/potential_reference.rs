@@ -7,11 +7,13 @@
 //! Only the formulas that fix a site's coordinates bit for bit are shared (`pair_site`,
 //! `floor_exclusion`, the floor union and draw); the search, freeness and reachability are not.
 
+mod sample;
+
 use polypack::deposit::circle::{floor_exclusion, is_stable, pair_site};
 use polypack::deposit::floor::{canonical_pieces, circle_gaps, pick};
 use polypack::deposit::{Deposition, Protocol};
 use polypack::geometry::{Disc, PeriodicBox, Support};
-use polypack::psd::{Psd, PsdParams, Spacing};
+use polypack::psd::Spacing;
 use polypack::rng::{self, PackRng};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
@@ -326,22 +328,7 @@ impl Brute {
 }
 
 fn diameters(span: f64, a: f64, b: f64, n: usize, seed: u64) -> (Vec<f64>, PackRng) {
-    let params = PsdParams {
-        span,
-        a,
-        b,
-        d_max: 1.0,
-        classes: 4,
-        spacing: Spacing::Linear,
-        per_class_min: 1,
-        n_min: n as u64,
-        n_max: 10_000_000,
-    };
-    let psd = Psd::new(params).unwrap();
-    let mut rng = rng::from_seed(seed);
-    let mut d = psd.sample(&mut rng);
-    d.truncate(n);
-    (d, rng)
+    sample::diameters(span, a, b, Spacing::Linear, n, seed).unwrap()
 }
 
 fn compare(span: f64, a: f64, b: f64, n: usize, width: f64, seed: u64) {

@@ -11,10 +11,12 @@
 //! pair of the touching discs, else pivot on the one whose contact is nearest below the centre,
 //! or stay wedged when that roll is blocked at once.
 
+mod sample;
+
 use polypack::deposit::circle::{self, Turn};
 use polypack::deposit::{Deposition, Protocol};
 use polypack::geometry::{Disc, Particle, PeriodicBox, Support};
-use polypack::psd::{Psd, PsdParams, Spacing};
+use polypack::psd::Spacing;
 use polypack::rng::{self, PackRng};
 use std::f64::consts::{PI, TAU};
 
@@ -233,22 +235,7 @@ impl Reference {
 }
 
 fn diameters(span: f64, a: f64, b: f64, n: usize, seed: u64) -> (Vec<f64>, PackRng) {
-    let params = PsdParams {
-        span,
-        a,
-        b,
-        d_max: 1.0,
-        classes: 4,
-        spacing: Spacing::Geometric,
-        per_class_min: 1,
-        n_min: n as u64,
-        n_max: 10_000_000,
-    };
-    let psd = Psd::new(params).unwrap();
-    let mut rng = rng::from_seed(seed);
-    let mut d = psd.sample(&mut rng);
-    d.truncate(n);
-    (d, rng)
+    sample::diameters(span, a, b, Spacing::Geometric, n, seed).unwrap()
 }
 
 fn compare(span: f64, a: f64, b: f64, n: usize, width: f64, seed: u64) {
