@@ -5,9 +5,25 @@
 use std::time::Instant;
 
 use super::pack::PackArgs;
-use crate::deposit::Deposition;
+use crate::deposit::{DepositError, Deposition, PackSpec};
+use crate::geometry::Particle;
 use crate::output::pack;
 use crate::psd::Psd;
+
+/// Deposit every disc of `spec` (distribution `psd`); returns the finished deposition, its
+/// discs in order and the time the deposition took, s.
+pub fn timed_deposition(
+    spec: &PackSpec,
+    psd: &Psd,
+) -> Result<(Deposition, Vec<Particle>, f64), DepositError> {
+    let mut dep = Deposition::from_psd(spec, psd)?;
+    let t0 = Instant::now();
+    let mut particles = Vec::with_capacity(dep.total());
+    for p in dep.by_ref() {
+        particles.push(p?);
+    }
+    Ok((dep, particles, t0.elapsed().as_secs_f64()))
+}
 
 /// Arguments of `polypack bench`.
 #[derive(Debug, clap::Args)]
@@ -24,7 +40,7 @@ pub struct Args {
 }
 
 /// Peak resident set size of this process so far, in bytes (Linux `VmHWM`; 0 elsewhere).
-fn peak_rss() -> u64 {
+pub fn peak_rss() -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
@@ -37,7 +53,9 @@ fn peak_rss() -> u64 {
         .map_or(0, |kb| kb * 1024)
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// The median of `v` (mean of the two middle values for an even length; `v` is sorted).
+/// `v` must not be empty.
+pub fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
     if n % 2 == 1 {
@@ -58,17 +76,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (mut times, mut describe_times) = (Vec::new(), Vec::new());
     let mut n = 0;
     for i in 0..args.repeat {
-        let spec = crate::deposit::PackSpec {
+        let spec = PackSpec {
             seed: base.seed + i as u64,
             ..base
         };
-        let mut dep = Deposition::from_psd(&spec, &psd)?;
-        let t0 = Instant::now();
-        let mut particles = Vec::with_capacity(dep.total());
-        for p in dep.by_ref() {
-            particles.push(p?);
-        }
-        let dt = t0.elapsed().as_secs_f64();
+        let (dep, particles, dt) = timed_deposition(&spec, &psd)?;
         n = particles.len();
         let mut line = format!(
             "run {i}: {n} discs in {dt:.3} s ({:.0} discs/s), front {}, wedged {}",

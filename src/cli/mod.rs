@@ -3,6 +3,8 @@
 #[cfg(feature = "mcap")]
 pub mod bag;
 pub mod bench;
+#[cfg(all(feature = "zenoh", feature = "iceoryx2", feature = "mcap"))]
+pub mod bench_stream;
 #[cfg(feature = "zenoh")]
 pub mod demo;
 pub mod domain;
@@ -43,6 +45,9 @@ pub enum Command {
     Pack(pack::Args),
     /// Time depositions: median time, discs/s, peak memory per disc.
     Bench(bench::Args),
+    /// Measure streaming (zenoh, iceoryx2), recording and replay speed.
+    #[cfg(all(feature = "zenoh", feature = "iceoryx2", feature = "mcap"))]
+    BenchStream(bench_stream::Args),
     /// Run the streaming node until SIGINT/SIGTERM (config: launch_configs/*.toml).
     Node(node::Args),
     /// One-command demo: start a node in this process, request a packing over zenoh, stream
@@ -74,6 +79,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Domain(args) => domain::run(args),
         Command::Pack(args) => pack::run(args),
         Command::Bench(args) => bench::run(args),
+        #[cfg(all(feature = "zenoh", feature = "iceoryx2", feature = "mcap"))]
+        Command::BenchStream(args) => bench_stream::run(args),
         Command::Node(args) => node::run(args),
         #[cfg(feature = "zenoh")]
         Command::Demo(args) => demo::run(*args),

@@ -2,12 +2,13 @@
 //! recorded timing scaled by `--rate` (0: as fast as possible). Each message goes out on the
 //! zenoh key equal to its recorded topic without the leading slash, payload unchanged.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
 
 use super::tool::ConfigArg;
+use crate::transport::zenoh::ZenohTransport;
 use crate::validate::ParamError;
 
 /// Arguments of `polypack replay`.
@@ -32,25 +33,43 @@ pub struct Args {
     pub config: ConfigArg,
 }
 
-/// One recorded message: topic, log time (ns), payload.
-type Recorded = (String, u64, Vec<u8>);
+/// One recorded message: topic, log time (ns since the Unix epoch), CDR payload.
+pub type Recorded = (String, u64, Vec<u8>);
 
-fn load(args: &Args) -> anyhow::Result<Vec<Recorded>> {
-    let bytes = std::fs::read(&args.file).with_context(|| args.file.display().to_string())?;
+/// Every message of the recording `file` on one of `topics` (all topics when empty), in file
+/// order.
+pub fn load(file: &Path, topics: &[String]) -> anyhow::Result<Vec<Recorded>> {
+    let bytes = std::fs::read(file).with_context(|| file.display().to_string())?;
     let mut out = Vec::new();
-    for m in mcap::MessageStream::new(&bytes).with_context(|| args.file.display().to_string())? {
-        let m = m.with_context(|| {
-            format!(
-                "{}: damaged (try `polypack bag recover`)",
-                args.file.display()
-            )
-        })?;
+    for m in mcap::MessageStream::new(&bytes).with_context(|| file.display().to_string())? {
+        let m =
+            m.with_context(|| format!("{}: damaged (try `polypack bag recover`)", file.display()))?;
         let topic = &m.channel.topic;
-        if args.topics.is_empty() || args.topics.iter().any(|t| t == topic) {
+        if topics.is_empty() || topics.iter().any(|t| t == topic) {
             out.push((topic.clone(), m.log_time, m.data.into_owned()));
         }
     }
     Ok(out)
+}
+
+/// Put `messages` on `z` once, each on its topic's zenoh key, with the recorded timing scaled
+/// by `rate` (0: as fast as possible); returns the messages sent.
+pub fn publish(z: &ZenohTransport, messages: &[Recorded], rate: f64) -> anyhow::Result<u64> {
+    let Some(t0) = messages.first().map(|m| m.1) else {
+        return Ok(0);
+    };
+    let pass = Instant::now();
+    for (topic, t, payload) in messages {
+        if rate > 0.0 {
+            let due = Duration::from_secs_f64(t.saturating_sub(t0) as f64 * 1e-9 / rate);
+            if let Some(wait) = due.checked_sub(pass.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+        z.put(&topic[1..], payload)
+            .map_err(|e| anyhow::anyhow!("zenoh: cannot publish on {topic}: {e}"))?;
+    }
+    Ok(messages.len() as u64)
 }
 
 /// Publish the recording (again and again with `--loop`).
@@ -66,7 +85,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .into());
     }
     let config = args.config.load()?;
-    let messages = load(&args)?;
+    let messages = load(&args.file, &args.topics)?;
     let rt = super::tool::runtime()?;
     let z = rt.block_on(super::tool::session(&config))?;
     let mut keys: Vec<&str> = messages.iter().map(|(t, _, _)| &t[1..]).collect();
@@ -83,25 +102,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         anyhow::Ok(())
     })?;
-    let Some(t0) = messages.first().map(|m| m.1) else {
+    if messages.is_empty() {
         eprintln!("polypack: {}: no messages to replay", args.file.display());
         return Ok(());
-    };
+    }
     let mut sent = 0u64;
     let started = Instant::now();
     loop {
-        let pass = Instant::now();
-        for (topic, t, payload) in &messages {
-            if args.rate > 0.0 {
-                let due = Duration::from_secs_f64(t.saturating_sub(t0) as f64 * 1e-9 / args.rate);
-                if let Some(wait) = due.checked_sub(pass.elapsed()) {
-                    std::thread::sleep(wait);
-                }
-            }
-            z.put(&topic[1..], payload)
-                .map_err(|e| anyhow::anyhow!("zenoh: cannot publish on {topic}: {e}"))?;
-            sent += 1;
-        }
+        sent += publish(&z, &messages, args.rate)?;
         if !args.repeat {
             break;
         }

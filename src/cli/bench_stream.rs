@@ -1,0 +1,950 @@
+//! `polypack bench-stream`: the speed of streaming, recording and replay (the figures of the
+//! README's speed section). Every measurement that needs a consumer starts one in another
+//! process (this binary, hidden subcommands `zenoh-sub` / `iox-sub`) and isolates itself: its
+//! own zenoh namespace `bench/PID` on a free loopback port, its own iceoryx2 root directory and
+//! service, its own temporary directory for files.
+//!
+//! - `zenoh`: deposition alone vs the node's run loop ([`crate::node::run::execute`]) streaming
+//!   the same packing to a zenoh subscriber process, until the subscriber holds every disc.
+//! - `iceoryx2`: delivery latency of particle batches to a subscriber process (publication time
+//!   in the batch header, same machine clock).
+//! - `record`: the recorder alone on prebuilt batches: particle batches only, the Foxglove scene
+//!   channel only, and the node's recorder sink (both, as the node writes them).
+//! - `replay`: `polypack replay --rate 0` on a recording made by the node's recorder: read-only
+//!   load and decode, and republishing to a zenoh subscriber process.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+
+use super::bench::{median, timed_deposition};
+use super::pack::PackArgs;
+use crate::config::{Iceoryx2Config, RecordingConfig, ZenohConfig};
+use crate::geometry::Particle;
+use crate::msgs::foxglove_msgs::SceneUpdate;
+use crate::msgs::polypack_msgs::{ParticleBatch, RunStatus};
+use crate::msgs::RosMessage;
+use crate::node::recorder::{now_ns, RecorderSink, SCENE_FRAME};
+use crate::node::request::Job;
+use crate::node::run::{execute, Outcome};
+use crate::node::Sinks;
+use crate::psd::Psd;
+use crate::record::scene::{batch_scene, time_from_ns};
+use crate::record::{Recorder, RecorderConfig};
+use crate::transport::iceoryx2::{
+    latency_quantile, IceoryxError, IceoryxSubscriber, IceoryxTransport,
+};
+use crate::transport::zenoh::{Role, ZenohTransport};
+use crate::transport::{ros_name, Batch, Body, Outbound, Sink, Topic, TransportError};
+use crate::validate::ParamError;
+
+/// How long the benchmark waits for a subscriber process to connect or to report.
+const CHILD_TIMEOUT: Duration = Duration::from_secs(120);
+
+/// Arguments of `polypack bench-stream`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// What to measure.
+    #[command(subcommand)]
+    pub what: What,
+}
+
+/// The measurements.
+#[derive(Debug, clap::Subcommand)]
+pub enum What {
+    /// Deposition alone vs streaming the same packing to a zenoh subscriber process.
+    Zenoh(ZenohArgs),
+    /// Delivery latency of iceoryx2 batches to a subscriber process.
+    Iceoryx2(IoxArgs),
+    /// Recorder throughput on prebuilt batches (particles, scene, both as the node does).
+    Record(RecordArgs),
+    /// `replay --rate 0` throughput: read-only decode, and to a zenoh subscriber process.
+    Replay(RecordArgs),
+    /// The subscriber process of `zenoh` and `replay` (started by them).
+    #[command(hide = true)]
+    ZenohSub(ZenohSubArgs),
+    /// The subscriber process of `iceoryx2` (started by it).
+    #[command(hide = true)]
+    IoxSub(IoxSubArgs),
+}
+
+/// How the streamed packing is batched, and how often each measurement is repeated.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Common {
+    /// What to pack (run i uses seed + i).
+    #[command(flatten)]
+    pub pack: PackArgs,
+    /// Discs per batch, in [1, 1000000] (the node's default is 1000).
+    #[arg(long, default_value_t = 1000)]
+    pub batch: usize,
+    /// Longest time between two batches, ms, ≥ 1 (the node's default is 20).
+    #[arg(long, default_value_t = 20)]
+    pub period_ms: u64,
+    /// Timed runs of each measurement (≥ 1); the median is reported.
+    #[arg(long, default_value_t = 5)]
+    pub repeat: u32,
+}
+
+impl Common {
+    fn check(&self) -> Result<(), ParamError> {
+        if self.repeat == 0 {
+            return Err(ParamError::new("repeat", 0, "an integer ≥ 1"));
+        }
+        if !(1..=1_000_000).contains(&self.batch) {
+            return Err(ParamError::new(
+                "batch",
+                self.batch,
+                "an integer in [1, 1000000]",
+            ));
+        }
+        if self.period_ms == 0 {
+            return Err(ParamError::new("period-ms", 0, "an integer ≥ 1"));
+        }
+        Ok(())
+    }
+
+    /// The node's job for run `i`.
+    fn job(&self, i: u32) -> anyhow::Result<Job> {
+        let base = self.pack.spec()?;
+        let spec = crate::deposit::PackSpec {
+            seed: base.seed + u64::from(i),
+            ..base
+        };
+        Ok(Job {
+            request_id: format!("bench-{i}"),
+            spec,
+            psd: Psd::new(spec.psd)?,
+            batch: self.batch,
+            period: Duration::from_millis(self.period_ms),
+        })
+    }
+}
+
+/// Arguments of `polypack bench-stream zenoh`.
+#[derive(Debug, clap::Args)]
+pub struct ZenohArgs {
+    /// Packing, batching, repetitions.
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// Arguments of `polypack bench-stream iceoryx2`.
+#[derive(Debug, clap::Args)]
+pub struct IoxArgs {
+    /// Batches published (≥ 1).
+    #[arg(long, default_value_t = 10_000)]
+    pub batches: u64,
+    /// Discs per batch, in [1, 100000].
+    #[arg(long, default_value_t = 1000)]
+    pub batch: usize,
+    /// Time between two publications, µs (0: back to back, as fast as the subscriber takes
+    /// them).
+    #[arg(long, default_value_t = 1000)]
+    pub period_us: u64,
+    /// How the subscriber waits for a batch.
+    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// With `--wait sleep`: the sleep between two polls, µs.
+    #[arg(long, default_value_t = 10)]
+    pub sleep_us: u64,
+    /// Batches at the start left out of the statistics (first touch of shared memory).
+    #[arg(long, default_value_t = 10)]
+    pub warmup: u64,
+}
+
+/// How the iceoryx2 subscriber process waits for the next batch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WaitMode {
+    /// Poll, yielding the core between polls (`IceoryxSubscriber::recv_timeout`).
+    Spin,
+    /// Poll, sleeping `--sleep-us` between polls.
+    Sleep,
+}
+
+/// Arguments of `polypack bench-stream record` and `replay`.
+#[derive(Debug, clap::Args)]
+pub struct RecordArgs {
+    /// Packing (deposited once, then recorded `--repeat` times), batching, repetitions.
+    #[command(flatten)]
+    pub common: Common,
+    /// Directory for the temporary recordings (default: the system's temporary directory).
+    #[arg(long)]
+    pub dir: Option<PathBuf>,
+}
+
+/// Arguments of the hidden `zenoh-sub` subscriber process.
+#[derive(Debug, clap::Args)]
+pub struct ZenohSubArgs {
+    /// The publisher's listen endpoint.
+    #[arg(long)]
+    pub endpoint: String,
+    /// The namespace of the topics.
+    #[arg(long)]
+    pub namespace: String,
+    /// Discs of one run: a report line is printed when a run's discs are all in.
+    #[arg(long)]
+    pub discs: u64,
+    /// Runs to receive before exiting.
+    #[arg(long)]
+    pub runs: u32,
+}
+
+/// Arguments of the hidden `iox-sub` subscriber process.
+#[derive(Debug, clap::Args)]
+pub struct IoxSubArgs {
+    /// iceoryx2 root directory.
+    #[arg(long)]
+    pub root: String,
+    /// iceoryx2 prefix.
+    #[arg(long)]
+    pub prefix: String,
+    /// iceoryx2 service name.
+    #[arg(long)]
+    pub service: String,
+    /// Batches to receive before reporting.
+    #[arg(long)]
+    pub batches: u64,
+    /// Batches left out of the statistics.
+    #[arg(long)]
+    pub warmup: u64,
+    /// How to wait.
+    #[arg(long, value_enum)]
+    pub wait: WaitMode,
+    /// Sleep between polls with `--wait sleep`, µs.
+    #[arg(long)]
+    pub sleep_us: u64,
+}
+
+/// Run one measurement.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    match args.what {
+        What::Zenoh(a) => zenoh(&a.common),
+        What::Iceoryx2(a) => iceoryx2(&a),
+        What::Record(a) => record(&a),
+        What::Replay(a) => replay(&a),
+        What::ZenohSub(a) => zenoh_sub(&a),
+        What::IoxSub(a) => iox_sub(&a),
+    }
+}
+
+/// The 1-minute load average now (Linux; `None` elsewhere).
+fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// A subscriber process (this binary with `args`) and its report lines.
+struct Subscriber {
+    child: Child,
+    lines: mpsc::Receiver<String>,
+}
+
+impl Subscriber {
+    fn spawn(args: &[&str]) -> anyhow::Result<Self> {
+        let exe = std::env::current_exe().context("cannot find this executable")?;
+        let mut child = Command::new(exe)
+            .arg("bench-stream")
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .context("cannot start the subscriber process")?;
+        let out = child.stdout.take().context("no subscriber stdout")?;
+        let (tx, lines) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(out).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Ok(Self { child, lines })
+    }
+
+    /// The next report line, as JSON.
+    fn report(&self) -> anyhow::Result<serde_json::Value> {
+        let line = self
+            .lines
+            .recv_timeout(CHILD_TIMEOUT)
+            .context("the subscriber process did not report")?;
+        serde_json::from_str(&line).with_context(|| format!("subscriber said {line:?}"))
+    }
+
+    fn wait(mut self) -> anyhow::Result<()> {
+        let status = self.child.wait()?;
+        anyhow::ensure!(status.success(), "subscriber process failed: {status}");
+        Ok(())
+    }
+}
+
+fn field(v: &serde_json::Value, key: &str) -> anyhow::Result<u64> {
+    v[key]
+        .as_u64()
+        .with_context(|| format!("no {key} in report {v}"))
+}
+
+/// A zenoh publisher session on a free loopback port under namespace `bench/PID`, and a
+/// subscriber process connected to it expecting `runs` runs of `discs` discs.
+fn zenoh_pair(
+    rt: &tokio::runtime::Runtime,
+    discs: u64,
+    runs: u32,
+) -> anyhow::Result<(ZenohTransport, Subscriber)> {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")?
+        .local_addr()?
+        .port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let ns = format!("bench/{}", std::process::id());
+    let config = ZenohConfig {
+        listen: vec![endpoint.clone()],
+        ..ZenohConfig::default()
+    };
+    let z = rt.block_on(ZenohTransport::open(&config, Role::Node, &ns, None))?;
+    let sub = Subscriber::spawn(&[
+        "zenoh-sub",
+        "--endpoint",
+        &endpoint,
+        "--namespace",
+        &ns,
+        "--discs",
+        &discs.to_string(),
+        "--runs",
+        &runs.to_string(),
+    ])?;
+    sub.report()?;
+    for topic in [Topic::Particles, Topic::Status] {
+        let matched = rt.block_on(z.wait_for_subscriber(&topic.key(&ns), CHILD_TIMEOUT))?;
+        anyhow::ensure!(matched, "the subscriber process did not connect");
+    }
+    Ok((z, sub))
+}
+
+/// A sink that times the sink inside it: CDR encoding and sending, for batches and for the
+/// other messages.
+struct Timed<S> {
+    inner: S,
+    batches: AtomicU64,
+    discs: AtomicU64,
+    encode_ns: AtomicU64,
+    batch_send_ns: AtomicU64,
+    others: AtomicU64,
+    other_ns: AtomicU64,
+}
+
+impl<S: Sink> Timed<S> {
+    fn new(inner: S) -> Self {
+        Self {
+            inner,
+            batches: AtomicU64::new(0),
+            discs: AtomicU64::new(0),
+            encode_ns: AtomicU64::new(0),
+            batch_send_ns: AtomicU64::new(0),
+            others: AtomicU64::new(0),
+            other_ns: AtomicU64::new(0),
+        }
+    }
+
+    /// The counters since the last call, as JSON (the counters restart at 0).
+    fn take(&self) -> serde_json::Value {
+        let t = |a: &AtomicU64| a.swap(0, Ordering::Relaxed);
+        let (batches, discs) = (t(&self.batches), t(&self.discs));
+        let (encode, send) = (t(&self.encode_ns), t(&self.batch_send_ns));
+        let (others, other_ns) = (t(&self.others), t(&self.other_ns));
+        serde_json::json!({
+            "batches": batches,
+            "encode_s": encode as f64 * 1e-9,
+            "batch_send_s": send as f64 * 1e-9,
+            "ns_per_batch": (encode + send) as f64 / batches.max(1) as f64,
+            "ns_per_disc": (encode + send) as f64 / discs.max(1) as f64,
+            "other_messages": others,
+            "other_s": other_ns as f64 * 1e-9,
+        })
+    }
+}
+
+fn elapsed_ns(t: Instant) -> u64 {
+    u64::try_from(t.elapsed().as_nanos()).unwrap_or(u64::MAX)
+}
+
+impl<S: Sink> Sink for Timed<S> {
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+
+    fn publish(&self, msg: &Outbound<'_>) -> Result<(), TransportError> {
+        let t0 = Instant::now();
+        msg.cdr();
+        let encoded = elapsed_ns(t0);
+        let t1 = Instant::now();
+        let r = self.inner.publish(msg);
+        let sent = elapsed_ns(t1);
+        if let Body::Batch(b) = msg.body() {
+            self.batches.fetch_add(1, Ordering::Relaxed);
+            self.discs
+                .fetch_add(b.particles.len() as u64, Ordering::Relaxed);
+            self.encode_ns.fetch_add(encoded, Ordering::Relaxed);
+            self.batch_send_ns.fetch_add(sent, Ordering::Relaxed);
+        } else {
+            self.others.fetch_add(1, Ordering::Relaxed);
+            self.other_ns.fetch_add(encoded + sent, Ordering::Relaxed);
+        }
+        r
+    }
+
+    fn close(&self) -> Result<(), TransportError> {
+        self.inner.close()
+    }
+}
+
+/// `bench-stream zenoh`: per run, the deposition alone and the node's run loop streaming the
+/// same packing to the subscriber process (time until its last disc arrived there).
+fn zenoh(c: &Common) -> anyhow::Result<()> {
+    c.check()?;
+    let first = c.job(0)?;
+    let n = first.psd.n_particles();
+    let rt = super::tool::runtime()?;
+    let (z, sub) = zenoh_pair(&rt, n, c.repeat)?;
+    let timed = Arc::new(Timed::new(z));
+    let mut sinks = Sinks::new();
+    sinks.push(timed.clone());
+    let (mut alone, mut streamed, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut per_batch, mut per_disc) = (Vec::new(), Vec::new());
+    let load0 = load_average();
+    for i in 0..c.repeat {
+        let job = c.job(i)?;
+        let deposit = || -> anyhow::Result<f64> {
+            let (_, discs, dt) = timed_deposition(&job.spec, &job.psd)?;
+            anyhow::ensure!(
+                discs.len() as u64 == n,
+                "{} discs, expected {n}",
+                discs.len()
+            );
+            Ok(dt)
+        };
+        let stream = || -> anyhow::Result<(f64, f64, serde_json::Value)> {
+            let start = now_ns();
+            let t0 = Instant::now();
+            let outcome = execute(&job, &sinks, &AtomicBool::new(false));
+            let exec = t0.elapsed().as_secs_f64();
+            anyhow::ensure!(outcome == Outcome::Done, "run ended {outcome:?}");
+            let report = sub.report()?;
+            let last = field(&report, "last_ns")?;
+            Ok((last.saturating_sub(start) as f64 * 1e-9, exec, report))
+        };
+        // Alternate the order so that drifts of the machine's load hit both alike.
+        let (a, (s, exec, report)) = if i % 2 == 0 {
+            let a = deposit()?;
+            (a, stream()?)
+        } else {
+            let s = stream()?;
+            (deposit()?, s)
+        };
+        let cost = timed.take();
+        anyhow::ensure!(
+            field(&report, "discs")? == n && field(&report, "gaps")? == 0,
+            "the subscriber did not get every batch in order: {report}"
+        );
+        println!(
+            "run {i}: {n} discs, deposition alone {a:.3} s, streamed to the subscriber {s:.3} s \
+             (+{:.1} %; run loop incl. descriptors {exec:.3} s), publish cost {cost}",
+            (s / a - 1.0) * 100.0
+        );
+        per_batch.push(cost["ns_per_batch"].as_f64().unwrap_or(f64::NAN));
+        per_disc.push(cost["ns_per_disc"].as_f64().unwrap_or(f64::NAN));
+        alone.push(a);
+        streamed.push(s);
+        ratios.push(s / a - 1.0);
+    }
+    let load1 = load_average();
+    timed.close()?;
+    sub.wait()?;
+    let (ma, ms) = (median(&mut alone), median(&mut streamed));
+    let summary = serde_json::json!({
+        "bench": "zenoh",
+        "protocol": first.spec.protocol, "span": first.spec.psd.span,
+        "width": first.spec.width, "n_particles": n, "batch": c.batch,
+        "period_ms": c.period_ms, "runs": c.repeat,
+        "deposition_median_s": ma, "streamed_median_s": ms,
+        "overhead_of_medians": ms / ma - 1.0,
+        "overhead_median_of_runs": median(&mut ratios),
+        "publish_ns_per_batch_median": median(&mut per_batch),
+        "publish_ns_per_disc_median": median(&mut per_disc),
+        "load_before": load0, "load_after": load1,
+    });
+    println!(
+        "median: deposition {ma:.3} s, streamed {ms:.3} s, overhead {:.1} % (median of runs \
+         {:.1} %)",
+        (ms / ma - 1.0) * 100.0,
+        summary["overhead_median_of_runs"]
+            .as_f64()
+            .unwrap_or(f64::NAN)
+            * 100.0
+    );
+    println!("{summary}");
+    Ok(())
+}
+
+/// `bench-stream zenoh-sub`: count the discs of each run, check the batches arrive in order,
+/// print a JSON line when a run's discs are all in.
+fn zenoh_sub(a: &ZenohSubArgs) -> anyhow::Result<()> {
+    let config = ZenohConfig {
+        listen: vec![a.endpoint.clone()],
+        ..ZenohConfig::default()
+    };
+    let rt = super::tool::runtime()?;
+    rt.block_on(async {
+        let z = ZenohTransport::open(&config, Role::Tool, &a.namespace, None).await?;
+        let (_sub, mut rx) = z.subscribe(&ros_name(&a.namespace, "*")[1..]).await?;
+        println!("{{\"ready\":true}}");
+        let mut runs = std::collections::HashMap::<String, Run>::new();
+        let (mut messages, mut bytes) = (0u64, 0u64);
+        let mut reported = 0;
+        while reported < a.runs {
+            let Some((key, cdr)) = rx.recv().await else {
+                anyhow::bail!("the session closed");
+            };
+            messages += 1;
+            bytes += cdr.len() as u64;
+            if Topic::from_name(&a.namespace, &key) != Some(Topic::Particles) {
+                continue;
+            }
+            let b = ParticleBatch::decode(&cdr)?;
+            let now = now_ns();
+            let r = runs.entry(b.request_id.clone()).or_insert(Run {
+                first_ns: now,
+                ..Run::default()
+            });
+            if b.sequence != r.batches || u64::from(b.first_id) != r.discs {
+                r.gaps += 1;
+            }
+            r.batches = b.sequence + 1;
+            r.discs = u64::from(b.first_id) + b.particles.len() as u64;
+            if r.discs >= a.discs {
+                let r = runs.remove(&b.request_id).unwrap_or_default();
+                let line = serde_json::json!({
+                    "request_id": b.request_id, "discs": r.discs, "batches": r.batches,
+                    "gaps": r.gaps, "first_ns": r.first_ns, "last_ns": now,
+                    "messages": messages, "bytes": bytes,
+                });
+                println!("{line}");
+                (messages, bytes) = (0, 0);
+                reported += 1;
+            }
+        }
+        z.close()?;
+        anyhow::Ok(())
+    })
+}
+
+/// What the zenoh subscriber process knows of one run.
+#[derive(Debug, Default)]
+struct Run {
+    discs: u64,
+    batches: u64,
+    gaps: u64,
+    first_ns: u64,
+}
+
+/// `bench-stream iceoryx2`: publish prebuilt batches at a fixed period to a subscriber process
+/// and print the delivery latencies it measured.
+fn iceoryx2(a: &IoxArgs) -> anyhow::Result<()> {
+    if a.batches == 0 {
+        return Err(ParamError::new("batches", 0, "an integer ≥ 1").into());
+    }
+    if !(1..=100_000).contains(&a.batch) {
+        return Err(ParamError::new("batch", a.batch, "an integer in [1, 100000]").into());
+    }
+    let root = tempfile::tempdir()?;
+    let config = Iceoryx2Config {
+        enabled: true,
+        service: format!("polypack/bench/{}", std::process::id()),
+        root_dir: root.path().display().to_string(),
+        prefix: "polypack_bench_".to_string(),
+        slow_consumer_wait_ms: 10_000,
+        ..Iceoryx2Config::default()
+    };
+    let tx = IceoryxTransport::open(&config, a.batch)?;
+    let sub = Subscriber::spawn(&[
+        "iox-sub",
+        "--root",
+        &config.root_dir,
+        "--prefix",
+        &config.prefix,
+        "--service",
+        &config.service,
+        "--batches",
+        &a.batches.to_string(),
+        "--warmup",
+        &a.warmup.to_string(),
+        "--wait",
+        match a.wait {
+            WaitMode::Spin => "spin",
+            WaitMode::Sleep => "sleep",
+        },
+        "--sleep-us",
+        &a.sleep_us.to_string(),
+    ])?;
+    sub.report()?;
+    let t0 = Instant::now();
+    while tx.subscriber_count() == 0 {
+        anyhow::ensure!(t0.elapsed() < CHILD_TIMEOUT, "no subscriber came");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let discs: Vec<Particle> = (0..a.batch as u32)
+        .map(|i| Particle {
+            id: i,
+            x: f64::from(i) * 0.618,
+            y: f64::from(i) * 1e-3,
+            diameter: 0.5,
+            supports: [None, None],
+        })
+        .collect();
+    let mut costs = Vec::with_capacity(a.batches as usize);
+    let load0 = load_average();
+    let start = Instant::now();
+    for k in 0..a.batches {
+        let due = Duration::from_micros(a.period_us.saturating_mul(k));
+        if let Some(wait) = due.checked_sub(start.elapsed()) {
+            std::thread::sleep(wait);
+        }
+        let t = Instant::now();
+        let first = u32::try_from(k * a.batch as u64).unwrap_or(u32::MAX);
+        tx.publish_batch("bench", k, first, &discs)?;
+        costs.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    let report = sub.report()?;
+    let load1 = load_average();
+    sub.wait()?;
+    let publish_med = median(&mut costs);
+    let publish_p99 = costs[((costs.len() as f64 * 0.99).ceil() as usize).saturating_sub(1)];
+    let summary = serde_json::json!({
+        "bench": "iceoryx2", "batches": a.batches, "batch": a.batch,
+        "period_us": a.period_us, "wait": format!("{:?}", a.wait).to_lowercase(),
+        "sleep_us": a.sleep_us, "warmup": a.warmup,
+        "subscriber": report,
+        "publish_us_median": publish_med, "publish_us_p99": publish_p99,
+        "missed_deliveries": tx.missed_deliveries(),
+        "load_before": load0, "load_after": load1,
+    });
+    println!(
+        "latency p50 {} µs, p99 {} µs, max {} µs over {} batches; publish {:.1} µs/batch \
+         (median)",
+        report["p50_us"], report["p99_us"], report["max_us"], report["counted"], publish_med
+    );
+    println!("{summary}");
+    Ok(())
+}
+
+/// `bench-stream iox-sub`: receive batches, measure their latencies, print them as JSON.
+fn iox_sub(a: &IoxSubArgs) -> anyhow::Result<()> {
+    let config = Iceoryx2Config {
+        enabled: true,
+        service: a.service.clone(),
+        root_dir: a.root.clone(),
+        prefix: a.prefix.clone(),
+        ..Iceoryx2Config::default()
+    };
+    let mut sub = IceoryxSubscriber::open(&config)?;
+    println!("{{\"ready\":true}}");
+    let (mut received, mut gaps) = (0u64, 0u64);
+    let mut latencies = Vec::with_capacity(a.batches as usize);
+    let mut idle = Instant::now();
+    while received < a.batches {
+        let got = match sub.try_recv() {
+            Ok(Some(b)) => Some(Some(b.latency)),
+            Err(IceoryxError::Gap { .. }) => {
+                gaps += 1;
+                Some(None)
+            }
+            Ok(None) => None,
+            Err(e) => return Err(e.into()),
+        };
+        match got {
+            Some(latency) => {
+                received += 1;
+                idle = Instant::now();
+                if let Some(l) = latency.filter(|_| received > a.warmup) {
+                    latencies.push(l);
+                }
+            }
+            None => {
+                anyhow::ensure!(idle.elapsed() < CHILD_TIMEOUT, "no batch for too long");
+                match a.wait {
+                    WaitMode::Spin => std::thread::yield_now(),
+                    WaitMode::Sleep => std::thread::sleep(Duration::from_micros(a.sleep_us)),
+                }
+            }
+        }
+    }
+    let mean =
+        latencies.iter().map(Duration::as_secs_f64).sum::<f64>() / latencies.len().max(1) as f64;
+    let counted = latencies.len();
+    let mut q =
+        |p: f64| latency_quantile(&mut latencies, p).map_or(f64::NAN, |d| d.as_secs_f64() * 1e6);
+    let line = serde_json::json!({
+        "received": received, "gaps": gaps, "counted": counted,
+        "p50_us": q(0.5), "p99_us": q(0.99), "p999_us": q(0.999), "max_us": q(1.0),
+        "mean_us": mean * 1e6,
+    });
+    println!("{line}");
+    Ok(())
+}
+
+/// The discs of `c`'s first packing, deposited once, with the deposition time.
+fn prebuilt(c: &Common) -> anyhow::Result<(Job, Vec<Particle>)> {
+    let job = c.job(0)?;
+    let (_, discs, dt) = timed_deposition(&job.spec, &job.psd)?;
+    println!(
+        "deposited {} discs in {dt:.3} s ({:.0} discs/s)",
+        discs.len(),
+        discs.len() as f64 / dt
+    );
+    Ok((job, discs))
+}
+
+fn batches<'a>(request_id: &'a str, discs: &'a [Particle], size: usize) -> Vec<Batch<'a>> {
+    discs
+        .chunks(size)
+        .enumerate()
+        .map(|(k, particles)| Batch {
+            request_id,
+            sequence: k as u64,
+            first_id: (k * size) as u32,
+            particles,
+        })
+        .collect()
+}
+
+/// Bytes of the files in `dir`.
+fn dir_bytes(dir: &Path) -> u64 {
+    std::fs::read_dir(dir)
+        .map(|it| {
+            it.filter_map(Result::ok)
+                .filter_map(|e| e.metadata().ok())
+                .map(|m| m.len())
+                .sum()
+        })
+        .unwrap_or(0)
+}
+
+/// What `bench-stream record` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Channels {
+    /// Particle batches only (CDR encode + MCAP write + zstd).
+    Particles,
+    /// The Foxglove scene of each batch only.
+    Scene,
+    /// The node's recorder sink: batches and their scenes.
+    Node,
+}
+
+/// Record every batch once into a new directory under `dir`; returns the time (s) and the
+/// bytes written.
+fn record_once(
+    what: Channels,
+    dir: &Path,
+    batches: &[Batch<'_>],
+    ns: &str,
+) -> anyhow::Result<(f64, u64)> {
+    let tmp = tempfile::tempdir_in(dir)?;
+    let t0 = Instant::now();
+    match what {
+        Channels::Node => {
+            let config = RecordingConfig {
+                dir: tmp.path().to_path_buf(),
+                ..RecordingConfig::default()
+            };
+            let sink = RecorderSink::create(&config, ns)?;
+            for b in batches {
+                sink.publish(&Outbound::new(Body::Batch(*b)))?;
+            }
+            sink.close()?;
+        }
+        Channels::Particles | Channels::Scene => {
+            let mut rec = Recorder::create(RecorderConfig::new(tmp.path(), "bench"))?;
+            let topic = if what == Channels::Particles {
+                rec.add_topic_for::<ParticleBatch>(&Topic::Particles.ros_name(ns))?
+            } else {
+                rec.add_topic_for::<SceneUpdate>(&ros_name(ns, "scene"))?
+            };
+            for b in batches {
+                let t = now_ns();
+                if what == Channels::Particles {
+                    rec.write_cdr(topic, t, t, Outbound::new(Body::Batch(*b)).cdr())?;
+                } else {
+                    rec.write(
+                        topic,
+                        t,
+                        &batch_scene(&b.to_msg(), time_from_ns(t), SCENE_FRAME),
+                    )?;
+                }
+            }
+            rec.finish()?;
+        }
+    }
+    Ok((t0.elapsed().as_secs_f64(), dir_bytes(tmp.path())))
+}
+
+/// `bench-stream record`: the recorder alone on prebuilt batches.
+fn record(a: &RecordArgs) -> anyhow::Result<()> {
+    a.common.check()?;
+    let (job, discs) = prebuilt(&a.common)?;
+    let batches = batches(&job.request_id, &discs, a.common.batch);
+    let dir = a.dir.clone().unwrap_or_else(std::env::temp_dir);
+    let ns = format!("bench/{}", std::process::id());
+    let n = discs.len() as f64;
+    let mut results = serde_json::Map::new();
+    let load0 = load_average();
+    for (name, what) in [
+        ("particles", Channels::Particles),
+        ("scene", Channels::Scene),
+        ("node", Channels::Node),
+    ] {
+        let (mut times, mut size) = (Vec::new(), 0);
+        for i in 0..a.common.repeat {
+            let (dt, bytes) = record_once(what, &dir, &batches, &ns)?;
+            println!(
+                "{name} run {i}: {dt:.3} s, {:.3e} discs/s, {:.1} MB on disk",
+                n / dt,
+                bytes as f64 * 1e-6
+            );
+            times.push(dt);
+            size = bytes;
+        }
+        let med = median(&mut times);
+        println!("{name}: median {med:.3} s, {:.3e} discs/s", n / med);
+        results.insert(
+            name.to_string(),
+            serde_json::json!({"median_s": med, "discs_per_s": n / med, "file_bytes": size}),
+        );
+    }
+    let summary = serde_json::json!({
+        "bench": "record", "protocol": job.spec.protocol, "span": job.spec.psd.span,
+        "n_particles": discs.len(), "batch": a.common.batch, "runs": a.common.repeat,
+        "results": results, "load_before": load0, "load_after": load_average(),
+    });
+    println!("{summary}");
+    Ok(())
+}
+
+/// `bench-stream replay`: record one run with the node's recorder, then time loading and
+/// decoding it, and republishing it at `--rate 0` to a subscriber process (all topics, and
+/// the particle topic only).
+fn replay(a: &RecordArgs) -> anyhow::Result<()> {
+    use super::replay::{load, publish};
+    a.common.check()?;
+    let job = a.common.job(0)?;
+    let n = job.psd.n_particles();
+    let dir = a.dir.clone().unwrap_or_else(std::env::temp_dir);
+    let tmp = tempfile::tempdir_in(&dir)?;
+    let ns = format!("bench/{}", std::process::id());
+    let config = RecordingConfig {
+        dir: tmp.path().to_path_buf(),
+        ..RecordingConfig::default()
+    };
+    let recorder = Arc::new(RecorderSink::create(&config, &ns)?);
+    let file = recorder
+        .current_path()
+        .context("the recorder has no file")?;
+    let mut sinks = Sinks::new();
+    sinks.push(recorder.clone());
+    let t0 = Instant::now();
+    let outcome = execute(&job, &sinks, &AtomicBool::new(false));
+    anyhow::ensure!(outcome == Outcome::Done, "run ended {outcome:?}");
+    recorder.close()?;
+    println!(
+        "recorded {n} discs in {:.3} s: {} ({:.1} MB)",
+        t0.elapsed().as_secs_f64(),
+        file.display(),
+        std::fs::metadata(&file)?.len() as f64 * 1e-6
+    );
+    let particles_topic = Topic::Particles.ros_name(&ns);
+    let (mut load_s, mut decode_s) = (Vec::new(), Vec::new());
+    let mut messages = Vec::new();
+    for _ in 0..a.common.repeat {
+        let t0 = Instant::now();
+        messages = load(&file, &[])?;
+        load_s.push(t0.elapsed().as_secs_f64());
+        let t1 = Instant::now();
+        let mut discs = 0;
+        for (topic, _, cdr) in &messages {
+            if *topic == particles_topic {
+                discs += ParticleBatch::decode(cdr)?.particles.len() as u64;
+            } else if Topic::from_name(&ns, topic) == Some(Topic::Status) {
+                RunStatus::decode(cdr)?;
+            }
+        }
+        decode_s.push(t1.elapsed().as_secs_f64());
+        anyhow::ensure!(discs == n, "{discs} discs in the recording, expected {n}");
+    }
+    let (ml, md) = (median(&mut load_s), median(&mut decode_s));
+    println!(
+        "read-only: load (read + MCAP + zstd) {ml:.3} s = {:.3e} discs/s; CDR decode {md:.3} s \
+         = {:.3e} discs/s; both {:.3e} discs/s",
+        n as f64 / ml,
+        n as f64 / md,
+        n as f64 / (ml + md)
+    );
+    let particles_only: Vec<_> = messages
+        .iter()
+        .filter(|m| m.0 == particles_topic)
+        .cloned()
+        .collect();
+    let rt = super::tool::runtime()?;
+    let (z, sub) = zenoh_pair(&rt, n, 2 * a.common.repeat)?;
+    let mut results = serde_json::Map::new();
+    let load0 = load_average();
+    for (name, msgs) in [
+        ("all_topics", &messages),
+        ("particles_only", &particles_only),
+    ] {
+        let mut times = Vec::new();
+        for i in 0..a.common.repeat {
+            let start = now_ns();
+            let t0 = Instant::now();
+            let sent = publish(&z, msgs, 0.0)?;
+            let put_s = t0.elapsed().as_secs_f64();
+            let report = sub.report()?;
+            anyhow::ensure!(
+                field(&report, "discs")? == n && field(&report, "gaps")? == 0,
+                "the subscriber did not get every batch in order: {report}"
+            );
+            let dt = field(&report, "last_ns")?.saturating_sub(start) as f64 * 1e-9;
+            println!(
+                "{name} run {i}: {sent} messages put in {put_s:.3} s, last disc at the \
+                 subscriber after {dt:.3} s: {:.3e} discs/s ({:.1} MB received)",
+                n as f64 / dt,
+                field(&report, "bytes")? as f64 * 1e-6
+            );
+            times.push(dt);
+        }
+        let med = median(&mut times);
+        println!("{name}: median {med:.3} s, {:.3e} discs/s", n as f64 / med);
+        results.insert(
+            name.to_string(),
+            serde_json::json!({"median_s": med, "discs_per_s": n as f64 / med}),
+        );
+    }
+    let load1 = load_average();
+    z.close()?;
+    sub.wait()?;
+    let summary = serde_json::json!({
+        "bench": "replay", "protocol": job.spec.protocol, "span": job.spec.psd.span,
+        "n_particles": n, "batch": a.common.batch, "runs": a.common.repeat,
+        "load_median_s": ml, "decode_median_s": md,
+        "read_only_discs_per_s": n as f64 / (ml + md),
+        "to_subscriber": results, "load_before": load0, "load_after": load1,
+    });
+    println!("{summary}");
+    Ok(())
+}
