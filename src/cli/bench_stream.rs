@@ -175,6 +175,13 @@ pub struct RecordArgs {
     /// Directory for the temporary recordings (default: the system's temporary directory).
     #[arg(long)]
     pub dir: Option<PathBuf>,
+    /// zstd level of the `particles` and `scene` recordings, in [1, 19] (the node records
+    /// with the default).
+    #[arg(long, default_value_t = crate::record::DEFAULT_ZSTD_LEVEL)]
+    pub zstd_level: u32,
+    /// zstd worker threads of the `particles` and `scene` recordings, in [0, 8].
+    #[arg(long, default_value_t = crate::record::DEFAULT_ZSTD_THREADS)]
+    pub zstd_threads: u32,
 }
 
 /// Arguments of the hidden `zenoh-sub` subscriber process.
@@ -748,17 +755,19 @@ enum Channels {
     Node,
 }
 
-/// Record every batch once into a new directory under `dir`; returns the time (s) and the
-/// bytes written.
+/// Record every batch once into a new directory under `dir`; returns the time writing the
+/// messages took (s), the time finishing the file took (last chunk, summary, fsync, rename;
+/// s) and the bytes written.
 fn record_once(
     what: Channels,
+    a: &RecordArgs,
     dir: &Path,
     batches: &[Batch<'_>],
     ns: &str,
-) -> anyhow::Result<(f64, u64)> {
+) -> anyhow::Result<(f64, f64, u64)> {
     let tmp = tempfile::tempdir_in(dir)?;
     let t0 = Instant::now();
-    match what {
+    let written = match what {
         Channels::Node => {
             let config = RecordingConfig {
                 dir: tmp.path().to_path_buf(),
@@ -768,10 +777,15 @@ fn record_once(
             for b in batches {
                 sink.publish(&Outbound::new(Body::Batch(*b)))?;
             }
+            let written = t0.elapsed();
             sink.close()?;
+            written
         }
         Channels::Particles | Channels::Scene => {
-            let mut rec = Recorder::create(RecorderConfig::new(tmp.path(), "bench"))?;
+            let mut config = RecorderConfig::new(tmp.path(), "bench");
+            config.zstd_level = a.zstd_level;
+            config.zstd_threads = a.zstd_threads;
+            let mut rec = Recorder::create(config)?;
             let topic = if what == Channels::Particles {
                 rec.add_topic_for::<ParticleBatch>(&Topic::Particles.ros_name(ns))?
             } else {
@@ -782,17 +796,21 @@ fn record_once(
                 if what == Channels::Particles {
                     rec.write_cdr(topic, t, t, Outbound::new(Body::Batch(*b)).cdr())?;
                 } else {
-                    rec.write(
-                        topic,
-                        t,
-                        &batch_scene(&b.to_msg(), time_from_ns(t), SCENE_FRAME),
-                    )?;
+                    let scene = batch_scene(&b.to_msg(), time_from_ns(t), SCENE_FRAME);
+                    rec.write(topic, t, &scene)?;
                 }
             }
+            let written = t0.elapsed();
             rec.finish()?;
+            written
         }
-    }
-    Ok((t0.elapsed().as_secs_f64(), dir_bytes(tmp.path())))
+    };
+    let total = t0.elapsed();
+    Ok((
+        written.as_secs_f64(),
+        (total - written).as_secs_f64(),
+        dir_bytes(tmp.path()),
+    ))
 }
 
 /// `bench-stream record`: the recorder alone on prebuilt batches.
@@ -810,28 +828,40 @@ fn record(a: &RecordArgs) -> anyhow::Result<()> {
         ("scene", Channels::Scene),
         ("node", Channels::Node),
     ] {
-        let (mut times, mut size) = (Vec::new(), 0);
+        let (mut writes, mut finishes, mut size) = (Vec::new(), Vec::new(), 0);
         for i in 0..a.common.repeat {
-            let (dt, bytes) = record_once(what, &dir, &batches, &ns)?;
+            let (write, finish, bytes) = record_once(what, a, &dir, &batches, &ns)?;
             println!(
-                "{name} run {i}: {dt:.3} s, {:.3e} discs/s, {:.1} MB on disk",
-                n / dt,
+                "{name} run {i}: messages written in {write:.3} s ({:.3e} discs/s), file \
+                 finished in {finish:.3} s, {:.1} MB on disk",
+                n / write,
                 bytes as f64 * 1e-6
             );
-            times.push(dt);
+            writes.push(write);
+            finishes.push(finish);
             size = bytes;
         }
-        let med = median(&mut times);
-        println!("{name}: median {med:.3} s, {:.3e} discs/s", n / med);
+        let (w, f) = (median(&mut writes), median(&mut finishes));
+        println!(
+            "{name}: median {w:.3} s writing ({:.3e} discs/s) + {f:.3} s finishing ({:.3e} \
+             discs/s overall), {:.1} B/disc on disk",
+            n / w,
+            n / (w + f),
+            size as f64 / n
+        );
         results.insert(
             name.to_string(),
-            serde_json::json!({"median_s": med, "discs_per_s": n / med, "file_bytes": size}),
+            serde_json::json!({
+                "write_median_s": w, "finish_median_s": f, "discs_per_s": n / w,
+                "discs_per_s_with_finish": n / (w + f), "file_bytes": size,
+            }),
         );
     }
     let summary = serde_json::json!({
         "bench": "record", "protocol": job.spec.protocol, "span": job.spec.psd.span,
         "n_particles": discs.len(), "batch": a.common.batch, "runs": a.common.repeat,
-        "results": results, "load_before": load0, "load_after": load_average(),
+        "zstd_level": a.zstd_level, "zstd_threads": a.zstd_threads, "results": results,
+        "load_before": load0, "load_after": load_average(),
     });
     println!("{summary}");
     Ok(())

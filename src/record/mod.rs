@@ -77,7 +77,19 @@ pub struct RecorderConfig {
     pub max_file_bytes: Option<u64>,
     /// Start a new file after this long (> 0); `None`: no time limit.
     pub max_file_duration: Option<Duration>,
+    /// zstd level of the chunks, in [1, 19] (default [`DEFAULT_ZSTD_LEVEL`]); higher levels
+    /// compress the chunks a little more and cost much more time.
+    pub zstd_level: u32,
+    /// zstd worker threads per file, in [0, 8] (default [`DEFAULT_ZSTD_THREADS`]); 0
+    /// compresses in the thread that writes the messages.
+    pub zstd_threads: u32,
 }
+
+/// The recorder's default zstd level (see `bench-stream record` in the README).
+pub const DEFAULT_ZSTD_LEVEL: u32 = 1;
+
+/// The recorder's default number of zstd worker threads.
+pub const DEFAULT_ZSTD_THREADS: u32 = 0;
 
 impl RecorderConfig {
     /// Files `dir/stem_NNNN.mcap`, flushed every second, no rotation.
@@ -88,6 +100,8 @@ impl RecorderConfig {
             flush_interval: Duration::from_secs(1),
             max_file_bytes: None,
             max_file_duration: None,
+            zstd_level: DEFAULT_ZSTD_LEVEL,
+            zstd_threads: DEFAULT_ZSTD_THREADS,
         }
     }
 
@@ -110,6 +124,20 @@ impl RecorderConfig {
         }
         if let Some(b) = self.max_file_bytes.filter(|&b| b < 4096) {
             return Err(ParamError::new("max_file_bytes", b, ">= 4096"));
+        }
+        if !(1..=19).contains(&self.zstd_level) {
+            return Err(ParamError::new(
+                "zstd_level",
+                self.zstd_level,
+                "an integer in [1, 19]",
+            ));
+        }
+        if self.zstd_threads > 8 {
+            return Err(ParamError::new(
+                "zstd_threads",
+                self.zstd_threads,
+                "an integer in [0, 8]",
+            ));
         }
         if let Some(d) = self.max_file_duration.filter(|d| d.is_zero()) {
             return Err(ParamError::new(
@@ -339,6 +367,8 @@ fn open(config: &RecorderConfig, topics: &[Topic], index: u32) -> Result<OpenFil
         .profile("ros2")
         .library(concat!("polypack ", env!("CARGO_PKG_VERSION")))
         .compression(Some(mcap::Compression::Zstd))
+        .compression_level(config.zstd_level)
+        .compression_threads(config.zstd_threads)
         .chunk_size(Some(chunk))
         .create(sink)?;
     let mut channels = Vec::with_capacity(topics.len());
