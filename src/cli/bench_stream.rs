@@ -27,7 +27,7 @@ use super::pack::PackArgs;
 use crate::config::{Iceoryx2Config, RecordingConfig, ZenohConfig};
 use crate::geometry::Particle;
 use crate::msgs::foxglove_msgs::SceneUpdate;
-use crate::msgs::polypack_msgs::{ParticleBatch, RunStatus};
+use crate::msgs::polypack_msgs::ParticleBatch;
 use crate::msgs::RosMessage;
 use crate::node::recorder::{now_ns, RecorderSink, SCENE_FRAME};
 use crate::node::request::Job;
@@ -346,6 +346,7 @@ struct Timed<S> {
     batch_send_ns: AtomicU64,
     others: AtomicU64,
     other_ns: AtomicU64,
+    last_batch_ns: AtomicU64,
 }
 
 impl<S: Sink> Timed<S> {
@@ -358,7 +359,13 @@ impl<S: Sink> Timed<S> {
             batch_send_ns: AtomicU64::new(0),
             others: AtomicU64::new(0),
             other_ns: AtomicU64::new(0),
+            last_batch_ns: AtomicU64::new(0),
         }
+    }
+
+    /// When the last batch was handed over, ns since the Unix epoch.
+    fn last_batch_ns(&self) -> u64 {
+        self.last_batch_ns.load(Ordering::Relaxed)
     }
 
     /// The counters since the last call, as JSON (the counters restart at 0).
@@ -401,6 +408,7 @@ impl<S: Sink> Sink for Timed<S> {
                 .fetch_add(b.particles.len() as u64, Ordering::Relaxed);
             self.encode_ns.fetch_add(encoded, Ordering::Relaxed);
             self.batch_send_ns.fetch_add(sent, Ordering::Relaxed);
+            self.last_batch_ns.store(now_ns(), Ordering::Relaxed);
         } else {
             self.others.fetch_add(1, Ordering::Relaxed);
             self.other_ns.fetch_add(encoded + sent, Ordering::Relaxed);
@@ -413,75 +421,99 @@ impl<S: Sink> Sink for Timed<S> {
     }
 }
 
-/// `bench-stream zenoh`: per run, the deposition alone and the node's run loop streaming the
-/// same packing to the subscriber process (time until its last disc arrived there).
+/// A sink that takes everything and does nothing: the node's run loop without transports.
+struct Discard;
+
+impl Sink for Discard {
+    fn name(&self) -> &'static str {
+        "none"
+    }
+
+    fn publish(&self, _msg: &Outbound<'_>) -> Result<(), TransportError> {
+        Ok(())
+    }
+}
+
+/// The node's run loop on `job` publishing to `sink` alone; returns when it ended (ns since
+/// the Unix epoch) after starting at the returned start time.
+fn run_loop(job: &Job, sink: Arc<dyn Sink>) -> anyhow::Result<u64> {
+    let mut sinks = Sinks::new();
+    sinks.push(sink);
+    let start = now_ns();
+    let outcome = execute(job, &sinks, &AtomicBool::new(false));
+    anyhow::ensure!(outcome == Outcome::Done, "run ended {outcome:?}");
+    Ok(start)
+}
+
+/// `bench-stream zenoh`: per run, the same packing three ways, in a rotating order: the
+/// deposition alone; the node's run loop publishing to no transport (until its last batch
+/// was handed over); the run loop streaming to the zenoh subscriber process (until the last
+/// disc arrived there). The run loop's descriptors come after its last batch and are not
+/// timed.
 fn zenoh(c: &Common) -> anyhow::Result<()> {
     c.check()?;
     let first = c.job(0)?;
     let n = first.psd.n_particles();
     let rt = super::tool::runtime()?;
     let (z, sub) = zenoh_pair(&rt, n, c.repeat)?;
-    let timed = Arc::new(Timed::new(z));
-    let mut sinks = Sinks::new();
-    sinks.push(timed.clone());
-    let (mut alone, mut streamed, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
-    let (mut per_batch, mut per_disc) = (Vec::new(), Vec::new());
+    let streamed = Arc::new(Timed::new(z));
+    let bare = Arc::new(Timed::new(Discard));
+    let mut t: [Vec<f64>; 3] = Default::default();
+    let (mut ratios, mut per_batch, mut per_disc) = (Vec::new(), Vec::new(), Vec::new());
     let load0 = load_average();
     for i in 0..c.repeat {
         let job = c.job(i)?;
-        let deposit = || -> anyhow::Result<f64> {
-            let (_, discs, dt) = timed_deposition(&job.spec, &job.psd)?;
-            anyhow::ensure!(
-                discs.len() as u64 == n,
-                "{} discs, expected {n}",
-                discs.len()
-            );
-            Ok(dt)
-        };
-        let stream = || -> anyhow::Result<(f64, f64, serde_json::Value)> {
-            let start = now_ns();
-            let t0 = Instant::now();
-            let outcome = execute(&job, &sinks, &AtomicBool::new(false));
-            let exec = t0.elapsed().as_secs_f64();
-            anyhow::ensure!(outcome == Outcome::Done, "run ended {outcome:?}");
-            let report = sub.report()?;
-            let last = field(&report, "last_ns")?;
-            Ok((last.saturating_sub(start) as f64 * 1e-9, exec, report))
-        };
-        // Alternate the order so that drifts of the machine's load hit both alike.
-        let (a, (s, exec, report)) = if i % 2 == 0 {
-            let a = deposit()?;
-            (a, stream()?)
-        } else {
-            let s = stream()?;
-            (deposit()?, s)
-        };
-        let cost = timed.take();
-        anyhow::ensure!(
-            field(&report, "discs")? == n && field(&report, "gaps")? == 0,
-            "the subscriber did not get every batch in order: {report}"
-        );
+        let mut times = [0.0; 3];
+        let mut cost = serde_json::Value::Null;
+        for k in 0..3 {
+            let what = (k + i as usize) % 3;
+            times[what] = match what {
+                0 => {
+                    let (_, discs, dt) = timed_deposition(&job.spec, &job.psd)?;
+                    anyhow::ensure!(discs.len() as u64 == n, "{} discs", discs.len());
+                    dt
+                }
+                1 => {
+                    let start = run_loop(&job, bare.clone())?;
+                    bare.take();
+                    bare.last_batch_ns().saturating_sub(start) as f64 * 1e-9
+                }
+                _ => {
+                    let start = run_loop(&job, streamed.clone())?;
+                    cost = streamed.take();
+                    let report = sub.report()?;
+                    anyhow::ensure!(
+                        field(&report, "discs")? == n && field(&report, "gaps")? == 0,
+                        "the subscriber did not get every batch in order: {report}"
+                    );
+                    field(&report, "last_ns")?.saturating_sub(start) as f64 * 1e-9
+                }
+            };
+        }
+        let [a, l, s] = times;
         println!(
-            "run {i}: {n} discs, deposition alone {a:.3} s, streamed to the subscriber {s:.3} s \
-             (+{:.1} %; run loop incl. descriptors {exec:.3} s), publish cost {cost}",
+            "run {i}: {n} discs, deposition alone {a:.3} s, run loop without transport {l:.3} s, \
+             streamed to the subscriber {s:.3} s (+{:.1} % on the deposition), publish cost \
+             {cost}",
             (s / a - 1.0) * 100.0
         );
         per_batch.push(cost["ns_per_batch"].as_f64().unwrap_or(f64::NAN));
         per_disc.push(cost["ns_per_disc"].as_f64().unwrap_or(f64::NAN));
-        alone.push(a);
-        streamed.push(s);
         ratios.push(s / a - 1.0);
+        for (v, x) in t.iter_mut().zip(times) {
+            v.push(x);
+        }
     }
     let load1 = load_average();
-    timed.close()?;
+    streamed.close()?;
     sub.wait()?;
-    let (ma, ms) = (median(&mut alone), median(&mut streamed));
+    let [ma, ml, ms] = t.map(|mut v| median(&mut v));
     let summary = serde_json::json!({
         "bench": "zenoh",
         "protocol": first.spec.protocol, "span": first.spec.psd.span,
         "width": first.spec.width, "n_particles": n, "batch": c.batch,
         "period_ms": c.period_ms, "runs": c.repeat,
-        "deposition_median_s": ma, "streamed_median_s": ms,
+        "deposition_median_s": ma, "run_loop_median_s": ml, "streamed_median_s": ms,
         "overhead_of_medians": ms / ma - 1.0,
         "overhead_median_of_runs": median(&mut ratios),
         "publish_ns_per_batch_median": median(&mut per_batch),
@@ -489,13 +521,16 @@ fn zenoh(c: &Common) -> anyhow::Result<()> {
         "load_before": load0, "load_after": load1,
     });
     println!(
-        "median: deposition {ma:.3} s, streamed {ms:.3} s, overhead {:.1} % (median of runs \
-         {:.1} %)",
+        "median: deposition {ma:.3} s, run loop {ml:.3} s, streamed {ms:.3} s, overhead {:.1} % \
+         (median of runs {:.1} %), publish {:.0} ns/disc",
         (ms / ma - 1.0) * 100.0,
         summary["overhead_median_of_runs"]
             .as_f64()
             .unwrap_or(f64::NAN)
-            * 100.0
+            * 100.0,
+        summary["publish_ns_per_disc_median"]
+            .as_f64()
+            .unwrap_or(f64::NAN)
     );
     println!("{summary}");
     Ok(())
@@ -755,22 +790,21 @@ enum Channels {
     Node,
 }
 
-/// Record every batch once into a new directory under `dir`; returns the time writing the
-/// messages took (s), the time finishing the file took (last chunk, summary, fsync, rename;
-/// s) and the bytes written.
+/// Record every batch once into the empty directory `dir`; returns the time writing the
+/// messages took (s) and the time finishing the file took (last chunk, summary, fsync,
+/// rename; s).
 fn record_once(
     what: Channels,
     a: &RecordArgs,
     dir: &Path,
     batches: &[Batch<'_>],
     ns: &str,
-) -> anyhow::Result<(f64, f64, u64)> {
-    let tmp = tempfile::tempdir_in(dir)?;
+) -> anyhow::Result<(f64, f64)> {
     let t0 = Instant::now();
     let written = match what {
         Channels::Node => {
             let config = RecordingConfig {
-                dir: tmp.path().to_path_buf(),
+                dir: dir.to_path_buf(),
                 ..RecordingConfig::default()
             };
             let sink = RecorderSink::create(&config, ns)?;
@@ -782,7 +816,7 @@ fn record_once(
             written
         }
         Channels::Particles | Channels::Scene => {
-            let mut config = RecorderConfig::new(tmp.path(), "bench");
+            let mut config = RecorderConfig::new(dir, "bench");
             config.zstd_level = a.zstd_level;
             config.zstd_threads = a.zstd_threads;
             let mut rec = Recorder::create(config)?;
@@ -805,11 +839,9 @@ fn record_once(
             written
         }
     };
-    let total = t0.elapsed();
     Ok((
         written.as_secs_f64(),
-        (total - written).as_secs_f64(),
-        dir_bytes(tmp.path()),
+        (t0.elapsed() - written).as_secs_f64(),
     ))
 }
 
@@ -830,7 +862,9 @@ fn record(a: &RecordArgs) -> anyhow::Result<()> {
     ] {
         let (mut writes, mut finishes, mut size) = (Vec::new(), Vec::new(), 0);
         for i in 0..a.common.repeat {
-            let (write, finish, bytes) = record_once(what, a, &dir, &batches, &ns)?;
+            let tmp = tempfile::tempdir_in(&dir)?;
+            let (write, finish) = record_once(what, a, tmp.path(), &batches, &ns)?;
+            let bytes = dir_bytes(tmp.path());
             println!(
                 "{name} run {i}: messages written in {write:.3} s ({:.3e} discs/s), file \
                  finished in {finish:.3} s, {:.1} MB on disk",
@@ -867,34 +901,31 @@ fn record(a: &RecordArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `bench-stream replay`: record one run with the node's recorder, then time loading and
-/// decoding it, and republishing it at `--rate 0` to a subscriber process (all topics, and
-/// the particle topic only).
+/// `bench-stream replay`: record prebuilt batches with the node's recorder (batches and their
+/// scenes), then time loading and decoding the file, and republishing it at `--rate 0` to a
+/// subscriber process (all topics, and the particle topic only).
 fn replay(a: &RecordArgs) -> anyhow::Result<()> {
     use super::replay::{load, publish};
     a.common.check()?;
-    let job = a.common.job(0)?;
-    let n = job.psd.n_particles();
+    let (job, discs) = prebuilt(&a.common)?;
+    let n = discs.len() as u64;
     let dir = a.dir.clone().unwrap_or_else(std::env::temp_dir);
     let tmp = tempfile::tempdir_in(&dir)?;
     let ns = format!("bench/{}", std::process::id());
-    let config = RecordingConfig {
-        dir: tmp.path().to_path_buf(),
-        ..RecordingConfig::default()
-    };
-    let recorder = Arc::new(RecorderSink::create(&config, &ns)?);
-    let file = recorder
-        .current_path()
-        .context("the recorder has no file")?;
-    let mut sinks = Sinks::new();
-    sinks.push(recorder.clone());
-    let t0 = Instant::now();
-    let outcome = execute(&job, &sinks, &AtomicBool::new(false));
-    anyhow::ensure!(outcome == Outcome::Done, "run ended {outcome:?}");
-    recorder.close()?;
+    let (write, finish) = record_once(
+        Channels::Node,
+        a,
+        tmp.path(),
+        &batches(&job.request_id, &discs, a.common.batch),
+        &ns,
+    )?;
+    let file = std::fs::read_dir(tmp.path())?
+        .next()
+        .context("no recording")??
+        .path();
     println!(
         "recorded {n} discs in {:.3} s: {} ({:.1} MB)",
-        t0.elapsed().as_secs_f64(),
+        write + finish,
         file.display(),
         std::fs::metadata(&file)?.len() as f64 * 1e-6
     );
@@ -906,16 +937,17 @@ fn replay(a: &RecordArgs) -> anyhow::Result<()> {
         messages = load(&file, &[])?;
         load_s.push(t0.elapsed().as_secs_f64());
         let t1 = Instant::now();
-        let mut discs = 0;
+        let mut decoded = 0;
         for (topic, _, cdr) in &messages {
             if *topic == particles_topic {
-                discs += ParticleBatch::decode(cdr)?.particles.len() as u64;
-            } else if Topic::from_name(&ns, topic) == Some(Topic::Status) {
-                RunStatus::decode(cdr)?;
+                decoded += ParticleBatch::decode(cdr)?.particles.len() as u64;
             }
         }
         decode_s.push(t1.elapsed().as_secs_f64());
-        anyhow::ensure!(discs == n, "{discs} discs in the recording, expected {n}");
+        anyhow::ensure!(
+            decoded == n,
+            "{decoded} discs in the recording, expected {n}"
+        );
     }
     let (ml, md) = (median(&mut load_s), median(&mut decode_s));
     println!(
