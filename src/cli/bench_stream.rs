@@ -147,7 +147,7 @@ pub struct IoxArgs {
     #[arg(long, default_value_t = 1000)]
     pub period_us: u64,
     /// How the subscriber waits for a batch.
-    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    #[arg(long, value_enum, default_value_t = WaitMode::Event)]
     pub wait: WaitMode,
     /// With `--wait sleep`: the sleep between two polls, µs.
     #[arg(long, default_value_t = 10)]
@@ -160,7 +160,10 @@ pub struct IoxArgs {
 /// How the iceoryx2 subscriber process waits for the next batch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum WaitMode {
-    /// Poll, yielding the core between polls (`IceoryxSubscriber::recv_timeout`).
+    /// Sleep on the service's event until the publisher's notification
+    /// (`IceoryxSubscriber::recv_timeout`, what consumers use).
+    Event,
+    /// Poll, yielding the core between polls.
     Spin,
     /// Poll, sleeping `--sleep-us` between polls.
     Sleep,
@@ -630,6 +633,7 @@ fn iceoryx2(a: &IoxArgs) -> anyhow::Result<()> {
         &a.warmup.to_string(),
         "--wait",
         match a.wait {
+            WaitMode::Event => "event",
             WaitMode::Spin => "spin",
             WaitMode::Sleep => "sleep",
         },
@@ -702,7 +706,11 @@ fn iox_sub(a: &IoxSubArgs) -> anyhow::Result<()> {
     let mut latencies = Vec::with_capacity(a.batches as usize);
     let mut idle = Instant::now();
     while received < a.batches {
-        let got = match sub.try_recv() {
+        let got = match if a.wait == WaitMode::Event {
+            sub.recv_timeout(CHILD_TIMEOUT)
+        } else {
+            sub.try_recv()
+        } {
             Ok(Some(b)) => Some(Some(b.latency)),
             Err(IceoryxError::Gap { .. }) => {
                 gaps += 1;
@@ -722,7 +730,7 @@ fn iox_sub(a: &IoxSubArgs) -> anyhow::Result<()> {
             None => {
                 anyhow::ensure!(idle.elapsed() < CHILD_TIMEOUT, "no batch for too long");
                 match a.wait {
-                    WaitMode::Spin => std::thread::yield_now(),
+                    WaitMode::Event | WaitMode::Spin => std::thread::yield_now(),
                     WaitMode::Sleep => std::thread::sleep(Duration::from_micros(a.sleep_us)),
                 }
             }

@@ -12,6 +12,11 @@
 //! ([`IceoryxTransport::missed_deliveries`]) and logged; the subscriber sees the gap in the
 //! header's `sequence` ([`IceoryxSubscriber`] reports it as [`IceoryxError::Gap`]).
 //!
+//! **Waking consumers.** Beside the batches, the service name carries an iceoryx2 event
+//! service: the publisher notifies it after every batch, and
+//! [`IceoryxSubscriber::recv_timeout`] sleeps on it instead of polling, so a waiting consumer
+//! burns no CPU and is woken by the kernel as soon as a batch is out.
+//!
 //! **Signals.** iceoryx2 nodes are created with `SignalHandlingMode::Disabled`: iceoryx2
 //! installs no SIGINT/SIGTERM handler, the node's tokio runtime handles them and shuts the
 //! transports down.
@@ -171,6 +176,7 @@ fn setup(what: &str, e: impl std::fmt::Debug) -> IceoryxError {
 
 type Service = ipc_threadsafe::Service;
 type Factory = PortFactory<Service, [IoxParticle], IoxBatchHeader>;
+type EventFactory = iceoryx2::service::port_factory::event::PortFactory<Service>;
 
 /// The iceoryx2 configuration of `config` (root directory and prefix).
 fn iox_config(config: &Iceoryx2Config) -> Result<Config, IceoryxError> {
@@ -183,8 +189,11 @@ fn iox_config(config: &Iceoryx2Config) -> Result<Config, IceoryxError> {
     Ok(c)
 }
 
-/// A node without signal handlers and the batch service of `config`.
-fn open_service(config: &Iceoryx2Config) -> Result<(Node<Service>, Factory), IceoryxError> {
+/// A node without signal handlers, the batch service of `config` and its event service (same
+/// name).
+fn open_service(
+    config: &Iceoryx2Config,
+) -> Result<(Node<Service>, Factory, EventFactory), IceoryxError> {
     let node = NodeBuilder::new()
         .config(&iox_config(config)?)
         .signal_handling_mode(SignalHandlingMode::Disabled)
@@ -203,7 +212,13 @@ fn open_service(config: &Iceoryx2Config) -> Result<(Node<Service>, Factory), Ice
         .max_subscribers(subscribers)
         .open_or_create()
         .map_err(|e| setup("service", e))?;
-    Ok((node, service))
+    let event = node
+        .service_builder(&name)
+        .event()
+        .max_listeners(subscribers)
+        .open_or_create()
+        .map_err(|e| setup("event service", e))?;
+    Ok((node, service, event))
 }
 
 /// The slow-consumer policy as a backpressure handler: wait up to `wait` for a full
@@ -247,8 +262,10 @@ impl SlowConsumers {
 /// Publishes particle batches on the service `iceoryx2.service`.
 pub struct IceoryxTransport {
     publisher: Mutex<iceoryx2::port::publisher::Publisher<Service, [IoxParticle], IoxBatchHeader>>,
+    notifier: iceoryx2::port::notifier::Notifier<Service>,
     policy: Arc<SlowConsumers>,
     service: Factory,
+    _event: EventFactory,
     _node: Node<Service>,
 }
 
@@ -256,7 +273,11 @@ impl IceoryxTransport {
     /// Creates (or opens) the service; `batch_len` is the usual batch size (larger batches
     /// grow the shared memory when they come).
     pub fn open(config: &Iceoryx2Config, batch_len: usize) -> Result<Self, IceoryxError> {
-        let (node, service) = open_service(config)?;
+        let (node, service, event) = open_service(config)?;
+        let notifier = event
+            .notifier_builder()
+            .create()
+            .map_err(|e| setup("notifier", e))?;
         let policy = Arc::new(SlowConsumers {
             wait: Duration::from_millis(config.slow_consumer_wait_ms.into()),
             send: AtomicU64::new(0),
@@ -274,8 +295,10 @@ impl IceoryxTransport {
             .map_err(|e| setup("publisher", e))?;
         Ok(Self {
             publisher: Mutex::new(publisher),
+            notifier,
             policy,
             service,
+            _event: event,
             _node: node,
         })
     }
@@ -290,7 +313,8 @@ impl IceoryxTransport {
         self.policy.missed.load(Ordering::Acquire)
     }
 
-    /// Publishes one batch of run `request_id`; returns the subscribers that received it.
+    /// Publishes one batch of run `request_id` and wakes the waiting subscribers; returns the
+    /// subscribers that received it.
     pub fn publish_batch(
         &self,
         request_id: &str,
@@ -323,9 +347,13 @@ impl IceoryxTransport {
         let mut sample = sample.write_from_fn(|i| IoxParticle::from(&particles[i]));
         self.policy.send.fetch_add(1, Ordering::AcqRel);
         sample.user_header_mut().published_ns = now_ns();
-        sample
+        let delivered = sample
             .send()
-            .map_err(|e| IceoryxError::Publish(format!("send: {e:?}")))
+            .map_err(|e| IceoryxError::Publish(format!("send: {e:?}")))?;
+        self.notifier
+            .notify()
+            .map_err(|e| IceoryxError::Publish(format!("notify: {e:?}")))?;
+        Ok(delivered)
     }
 }
 
@@ -372,8 +400,10 @@ pub struct ReceivedBatch {
 /// A local consumer of the batch service; checks that sequences have no gaps per run.
 pub struct IceoryxSubscriber {
     subscriber: iceoryx2::port::subscriber::Subscriber<Service, [IoxParticle], IoxBatchHeader>,
+    listener: iceoryx2::port::listener::Listener<Service>,
     next: HashMap<u64, u64>,
     _service: Factory,
+    _event: EventFactory,
     _node: Node<Service>,
 }
 
@@ -381,16 +411,22 @@ impl IceoryxSubscriber {
     /// Opens (or creates) the service of `config` and subscribes with a buffer of
     /// `iceoryx2.buffer` batches.
     pub fn open(config: &Iceoryx2Config) -> Result<Self, IceoryxError> {
-        let (node, service) = open_service(config)?;
+        let (node, service, event) = open_service(config)?;
         let subscriber = service
             .subscriber_builder()
             .buffer_size(usize::try_from(config.buffer).unwrap_or(usize::MAX))
             .create()
             .map_err(|e| setup("subscriber", e))?;
+        let listener = event
+            .listener_builder()
+            .create()
+            .map_err(|e| setup("listener", e))?;
         Ok(Self {
             subscriber,
+            listener,
             next: HashMap::new(),
             _service: service,
+            _event: event,
             _node: node,
         })
     }
@@ -425,7 +461,8 @@ impl IceoryxSubscriber {
         }))
     }
 
-    /// The next batch, polling (with yields) up to `timeout`; `None` when none came.
+    /// The next batch, sleeping on the service's event until one comes, for up to `timeout`;
+    /// `None` when none came.
     pub fn recv_timeout(
         &mut self,
         timeout: Duration,
@@ -435,10 +472,13 @@ impl IceoryxSubscriber {
             if let Some(b) = self.try_recv()? {
                 return Ok(Some(b));
             }
-            if t0.elapsed() >= timeout {
+            let Some(left) = timeout.checked_sub(t0.elapsed()).filter(|d| !d.is_zero()) else {
                 return Ok(None);
-            }
-            std::thread::yield_now();
+            };
+            // A batch sent before this wait left its notification pending: no wake-up is lost.
+            self.listener
+                .timed_wait(drop, left)
+                .map_err(|e| IceoryxError::Receive(format!("wait: {e:?}")))?;
         }
     }
 }
