@@ -252,6 +252,15 @@ fn load_average() -> Option<f64> {
         .ok()
 }
 
+/// CPU time the calling thread has run so far, ns (Linux `schedstat`; 0 elsewhere): unlike
+/// wall time, it does not grow when other jobs take the cores.
+fn thread_cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .unwrap_or(0)
+}
+
 /// A subscriber process (this binary with `args`) and its report lines.
 struct Subscriber {
     child: Child,
@@ -798,17 +807,27 @@ enum Channels {
     Node,
 }
 
-/// Record every batch once into the empty directory `dir`; returns the time writing the
-/// messages took (s) and the time finishing the file took (last chunk, summary, fsync,
-/// rename; s).
+/// Wall and CPU time of writing the messages of a recording, and wall time of finishing it.
+#[derive(Debug, Clone, Copy)]
+struct RecordTimes {
+    /// Writing the messages, s.
+    write: f64,
+    /// CPU time of the writing thread while writing the messages, s.
+    write_cpu: f64,
+    /// Finishing the file (last chunk, summary, fsync, rename), s.
+    finish: f64,
+}
+
+/// Record every batch once into the empty directory `dir`.
 fn record_once(
     what: Channels,
     a: &RecordArgs,
     dir: &Path,
     batches: &[Batch<'_>],
     ns: &str,
-) -> anyhow::Result<(f64, f64)> {
+) -> anyhow::Result<RecordTimes> {
     let t0 = Instant::now();
+    let cpu0 = thread_cpu_ns();
     let written = match what {
         Channels::Node => {
             let config = RecordingConfig {
@@ -819,7 +838,7 @@ fn record_once(
             for b in batches {
                 sink.publish(&Outbound::new(Body::Batch(*b)))?;
             }
-            let written = t0.elapsed();
+            let written = (t0.elapsed(), thread_cpu_ns());
             sink.close()?;
             written
         }
@@ -842,15 +861,16 @@ fn record_once(
                     rec.write(topic, t, &scene)?;
                 }
             }
-            let written = t0.elapsed();
+            let written = (t0.elapsed(), thread_cpu_ns());
             rec.finish()?;
             written
         }
     };
-    Ok((
-        written.as_secs_f64(),
-        (t0.elapsed() - written).as_secs_f64(),
-    ))
+    Ok(RecordTimes {
+        write: written.0.as_secs_f64(),
+        write_cpu: written.1.saturating_sub(cpu0) as f64 * 1e-9,
+        finish: (t0.elapsed() - written.0).as_secs_f64(),
+    })
 }
 
 /// `bench-stream record`: the recorder alone on prebuilt batches.
@@ -868,33 +888,44 @@ fn record(a: &RecordArgs) -> anyhow::Result<()> {
         ("scene", Channels::Scene),
         ("node", Channels::Node),
     ] {
-        let (mut writes, mut finishes, mut size) = (Vec::new(), Vec::new(), 0);
+        let (mut writes, mut cpus, mut finishes, mut size) =
+            (Vec::new(), Vec::new(), Vec::new(), 0);
         for i in 0..a.common.repeat {
             let tmp = tempfile::tempdir_in(&dir)?;
-            let (write, finish) = record_once(what, a, tmp.path(), &batches, &ns)?;
+            let t = record_once(what, a, tmp.path(), &batches, &ns)?;
             let bytes = dir_bytes(tmp.path());
             println!(
-                "{name} run {i}: messages written in {write:.3} s ({:.3e} discs/s), file \
-                 finished in {finish:.3} s, {:.1} MB on disk",
-                n / write,
+                "{name} run {i}: messages written in {:.3} s ({:.3e} discs/s; CPU {:.3} s), \
+                 file finished in {:.3} s, {:.1} MB on disk",
+                t.write,
+                n / t.write,
+                t.write_cpu,
+                t.finish,
                 bytes as f64 * 1e-6
             );
-            writes.push(write);
-            finishes.push(finish);
+            writes.push(t.write);
+            cpus.push(t.write_cpu);
+            finishes.push(t.finish);
             size = bytes;
         }
-        let (w, f) = (median(&mut writes), median(&mut finishes));
+        let (w, c, f) = (
+            median(&mut writes),
+            median(&mut cpus),
+            median(&mut finishes),
+        );
         println!(
-            "{name}: median {w:.3} s writing ({:.3e} discs/s) + {f:.3} s finishing ({:.3e} \
-             discs/s overall), {:.1} B/disc on disk",
+            "{name}: median {w:.3} s writing ({:.3e} discs/s; {:.3e} discs per CPU second) + \
+             {f:.3} s finishing ({:.3e} discs/s overall), {:.1} B/disc on disk",
             n / w,
+            n / c,
             n / (w + f),
             size as f64 / n
         );
         results.insert(
             name.to_string(),
             serde_json::json!({
-                "write_median_s": w, "finish_median_s": f, "discs_per_s": n / w,
+                "write_median_s": w, "write_cpu_median_s": c, "finish_median_s": f,
+                "discs_per_s": n / w, "discs_per_cpu_s": n / c,
                 "discs_per_s_with_finish": n / (w + f), "file_bytes": size,
             }),
         );
@@ -920,7 +951,7 @@ fn replay(a: &RecordArgs) -> anyhow::Result<()> {
     let dir = a.dir.clone().unwrap_or_else(std::env::temp_dir);
     let tmp = tempfile::tempdir_in(&dir)?;
     let ns = format!("bench/{}", std::process::id());
-    let (write, finish) = record_once(
+    let t = record_once(
         Channels::Node,
         a,
         tmp.path(),
@@ -933,7 +964,7 @@ fn replay(a: &RecordArgs) -> anyhow::Result<()> {
         .path();
     println!(
         "recorded {n} discs in {:.3} s: {} ({:.1} MB)",
-        write + finish,
+        t.write + t.finish,
         file.display(),
         std::fs::metadata(&file)?.len() as f64 * 1e-6
     );
