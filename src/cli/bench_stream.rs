@@ -261,6 +261,19 @@ fn thread_cpu_ns() -> u64 {
         .unwrap_or(0)
 }
 
+/// CPU time all threads of this process have run so far, ns (Linux; 0 elsewhere).
+fn process_cpu_ns() -> u64 {
+    std::fs::read_dir("/proc/self/task")
+        .map(|tasks| {
+            tasks
+                .filter_map(Result::ok)
+                .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
+                .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+                .sum()
+        })
+        .unwrap_or(0)
+}
+
 /// A subscriber process (this binary with `args`) and its report lines.
 struct Subscriber {
     child: Child,
@@ -359,6 +372,7 @@ struct Timed<S> {
     others: AtomicU64,
     other_ns: AtomicU64,
     last_batch_ns: AtomicU64,
+    last_batch_cpu_ns: AtomicU64,
 }
 
 impl<S: Sink> Timed<S> {
@@ -372,12 +386,17 @@ impl<S: Sink> Timed<S> {
             others: AtomicU64::new(0),
             other_ns: AtomicU64::new(0),
             last_batch_ns: AtomicU64::new(0),
+            last_batch_cpu_ns: AtomicU64::new(0),
         }
     }
 
-    /// When the last batch was handed over, ns since the Unix epoch.
-    fn last_batch_ns(&self) -> u64 {
-        self.last_batch_ns.load(Ordering::Relaxed)
+    /// When the last batch was handed over, ns since the Unix epoch, and the CPU time of the
+    /// process then ([`process_cpu_ns`]).
+    fn last_batch(&self) -> (u64, u64) {
+        (
+            self.last_batch_ns.load(Ordering::Relaxed),
+            self.last_batch_cpu_ns.load(Ordering::Relaxed),
+        )
     }
 
     /// The counters since the last call, as JSON (the counters restart at 0).
@@ -421,6 +440,8 @@ impl<S: Sink> Sink for Timed<S> {
             self.encode_ns.fetch_add(encoded, Ordering::Relaxed);
             self.batch_send_ns.fetch_add(sent, Ordering::Relaxed);
             self.last_batch_ns.store(now_ns(), Ordering::Relaxed);
+            self.last_batch_cpu_ns
+                .store(process_cpu_ns(), Ordering::Relaxed);
         } else {
             self.others.fetch_add(1, Ordering::Relaxed);
             self.other_ns.fetch_add(encoded + sent, Ordering::Relaxed);
@@ -446,12 +467,12 @@ impl Sink for Discard {
     }
 }
 
-/// The node's run loop on `job` publishing to `sink` alone; returns when it ended (ns since
-/// the Unix epoch) after starting at the returned start time.
-fn run_loop(job: &Job, sink: Arc<dyn Sink>) -> anyhow::Result<u64> {
+/// The node's run loop on `job` publishing to `sink` alone; returns when it started (ns since
+/// the Unix epoch) and the CPU time of the process then ([`process_cpu_ns`]).
+fn run_loop(job: &Job, sink: Arc<dyn Sink>) -> anyhow::Result<(u64, u64)> {
     let mut sinks = Sinks::new();
     sinks.push(sink);
-    let start = now_ns();
+    let start = (now_ns(), process_cpu_ns());
     let outcome = execute(job, &sinks, &AtomicBool::new(false));
     anyhow::ensure!(outcome == Outcome::Done, "run ended {outcome:?}");
     Ok(start)
@@ -471,48 +492,60 @@ fn zenoh(c: &Common) -> anyhow::Result<()> {
     let streamed = Arc::new(Timed::new(z));
     let bare = Arc::new(Timed::new(Discard));
     let mut t: [Vec<f64>; 3] = Default::default();
-    let (mut ratios, mut per_batch, mut per_disc) = (Vec::new(), Vec::new(), Vec::new());
+    let mut cpu: [Vec<f64>; 3] = Default::default();
+    let (mut ratios, mut cpu_ratios) = (Vec::new(), Vec::new());
+    let (mut per_batch, mut per_disc) = (Vec::new(), Vec::new());
     let load0 = load_average();
     for i in 0..c.repeat {
         let job = c.job(i)?;
-        let mut times = [0.0; 3];
+        let (mut times, mut cpus) = ([0.0; 3], [0.0; 3]);
         let mut cost = serde_json::Value::Null;
         for k in 0..3 {
             let what = (k + i as usize) % 3;
-            times[what] = match what {
+            let s = |x: u64, from: u64| x.saturating_sub(from) as f64 * 1e-9;
+            (times[what], cpus[what]) = match what {
                 0 => {
+                    let cpu0 = process_cpu_ns();
                     let (_, discs, dt) = timed_deposition(&job.spec, &job.psd)?;
                     anyhow::ensure!(discs.len() as u64 == n, "{} discs", discs.len());
-                    dt
+                    (dt, s(process_cpu_ns(), cpu0))
                 }
                 1 => {
-                    let start = run_loop(&job, bare.clone())?;
+                    let (start, cpu0) = run_loop(&job, bare.clone())?;
                     bare.take();
-                    bare.last_batch_ns().saturating_sub(start) as f64 * 1e-9
+                    let (end, cpu1) = bare.last_batch();
+                    (s(end, start), s(cpu1, cpu0))
                 }
                 _ => {
-                    let start = run_loop(&job, streamed.clone())?;
+                    let (start, cpu0) = run_loop(&job, streamed.clone())?;
                     cost = streamed.take();
                     let report = sub.report()?;
                     anyhow::ensure!(
                         field(&report, "discs")? == n && field(&report, "gaps")? == 0,
                         "the subscriber did not get every batch in order: {report}"
                     );
-                    field(&report, "last_ns")?.saturating_sub(start) as f64 * 1e-9
+                    let (_, cpu1) = streamed.last_batch();
+                    (s(field(&report, "last_ns")?, start), s(cpu1, cpu0))
                 }
             };
         }
-        let [a, l, s] = times;
+        let [a, l, z] = times;
+        let [ca, cl, cz] = cpus;
         println!(
-            "run {i}: {n} discs, deposition alone {a:.3} s, run loop without transport {l:.3} s, \
-             streamed to the subscriber {s:.3} s (+{:.1} % on the deposition), publish cost \
-             {cost}",
-            (s / a - 1.0) * 100.0
+            "run {i}: {n} discs; wall: deposition alone {a:.3} s, run loop without transport \
+             {l:.3} s, streamed to the subscriber {z:.3} s ({:+.1} %); CPU of this process: \
+             {ca:.3} s, {cl:.3} s, {cz:.3} s ({:+.1} %); publish cost {cost}",
+            (z / a - 1.0) * 100.0,
+            (cz / ca - 1.0) * 100.0
         );
         per_batch.push(cost["ns_per_batch"].as_f64().unwrap_or(f64::NAN));
         per_disc.push(cost["ns_per_disc"].as_f64().unwrap_or(f64::NAN));
-        ratios.push(s / a - 1.0);
+        ratios.push(z / a - 1.0);
+        cpu_ratios.push(cz / ca - 1.0);
         for (v, x) in t.iter_mut().zip(times) {
+            v.push(x);
+        }
+        for (v, x) in cpu.iter_mut().zip(cpus) {
             v.push(x);
         }
     }
@@ -520,6 +553,7 @@ fn zenoh(c: &Common) -> anyhow::Result<()> {
     streamed.close()?;
     sub.wait()?;
     let [ma, ml, ms] = t.map(|mut v| median(&mut v));
+    let [ca, cl, cs] = cpu.map(|mut v| median(&mut v));
     let summary = serde_json::json!({
         "bench": "zenoh",
         "protocol": first.spec.protocol, "span": first.spec.psd.span,
@@ -528,18 +562,20 @@ fn zenoh(c: &Common) -> anyhow::Result<()> {
         "deposition_median_s": ma, "run_loop_median_s": ml, "streamed_median_s": ms,
         "overhead_of_medians": ms / ma - 1.0,
         "overhead_median_of_runs": median(&mut ratios),
+        "cpu_deposition_median_s": ca, "cpu_run_loop_median_s": cl, "cpu_streamed_median_s": cs,
+        "cpu_overhead_median_of_runs": median(&mut cpu_ratios),
         "publish_ns_per_batch_median": median(&mut per_batch),
         "publish_ns_per_disc_median": median(&mut per_disc),
         "load_before": load0, "load_after": load1,
     });
+    let pct = |k: &str| summary[k].as_f64().unwrap_or(f64::NAN) * 100.0;
     println!(
-        "median: deposition {ma:.3} s, run loop {ml:.3} s, streamed {ms:.3} s, overhead {:.1} % \
-         (median of runs {:.1} %), publish {:.0} ns/disc",
-        (ms / ma - 1.0) * 100.0,
-        summary["overhead_median_of_runs"]
-            .as_f64()
-            .unwrap_or(f64::NAN)
-            * 100.0,
+        "median wall: deposition {ma:.3} s, run loop {ml:.3} s, streamed {ms:.3} s, overhead \
+         {:+.1} % (median of runs {:+.1} %); median CPU: {ca:.3} s, {cl:.3} s, {cs:.3} s, \
+         overhead (median of runs) {:+.1} %; publish {:.0} ns/disc",
+        pct("overhead_of_medians"),
+        pct("overhead_median_of_runs"),
+        pct("cpu_overhead_median_of_runs"),
         summary["publish_ns_per_disc_median"]
             .as_f64()
             .unwrap_or(f64::NAN)
