@@ -350,9 +350,11 @@ impl IceoryxTransport {
         let delivered = sample
             .send()
             .map_err(|e| IceoryxError::Publish(format!("send: {e:?}")))?;
-        self.notifier
-            .notify()
-            .map_err(|e| IceoryxError::Publish(format!("notify: {e:?}")))?;
+        // The batch is out either way; a consumer missing the wake-up finds it at its next
+        // receive or when its wait times out.
+        if let Err(e) = self.notifier.notify() {
+            tracing::warn!("iceoryx2: cannot wake the subscribers: {e:?}");
+        }
         Ok(delivered)
     }
 }
