@@ -282,6 +282,16 @@ fn bad_settings_and_existing_files_are_refused() {
     let mut cfg = RecorderConfig::new(dir.path(), "s");
     cfg.max_file_bytes = Some(10);
     assert!(matches!(Recorder::create(cfg), Err(RecordError::Config(_))));
+    for (level, threads, bad) in [
+        (0, 0, "zstd_level = 0"),
+        (20, 0, "zstd_level = 20"),
+        (1, 9, "zstd_threads = 9"),
+    ] {
+        let mut cfg = RecorderConfig::new(dir.path(), "z");
+        (cfg.zstd_level, cfg.zstd_threads) = (level, threads);
+        let e = Recorder::create(cfg).err().unwrap();
+        assert!(e.to_string().starts_with(&format!("invalid {bad}")), "{e}");
+    }
     std::fs::write(dir.path().join("s_0000.mcap.part"), b"left by a killed run").unwrap();
     assert!(matches!(
         Recorder::create(RecorderConfig::new(dir.path(), "s")),
