@@ -4,10 +4,11 @@
 //! own zenoh namespace `bench/PID` on a free loopback port, its own iceoryx2 root directory and
 //! service, its own temporary directory for files.
 //!
-//! - `zenoh`: deposition alone vs the node's run loop ([`crate::node::run::execute`]) streaming
-//!   the same packing to a zenoh subscriber process, until the subscriber holds every disc.
+//! - `zenoh`: the same packing deposited alone, through the node's run loop
+//!   ([`crate::node::run::execute`]) publishing to no transport, and through the run loop
+//!   streaming to a zenoh subscriber process until it holds every disc (wall and CPU time).
 //! - `iceoryx2`: delivery latency of particle batches to a subscriber process (publication time
-//!   in the batch header, same machine clock).
+//!   in the batch header, same machine clock), waiting on the event, spinning or sleeping.
 //! - `record`: the recorder alone on prebuilt batches: particle batches only, the Foxglove scene
 //!   channel only, and the node's recorder sink (both, as the node writes them).
 //! - `replay`: `polypack replay --rate 0` on a recording made by the node's recorder: read-only
