@@ -20,7 +20,18 @@ fn run(
     seed: u64,
 ) -> Result<Vec<Particle>, DepositError> {
     let (d, rng) = sample::diameters(span, a, b, Spacing::Geometric, n, seed)?;
-    Deposition::with_diameters(protocol, width, d, rng).collect()
+    let mut placed = Vec::new();
+    for p in Deposition::with_diameters(protocol, width, d, rng) {
+        match p {
+            Ok(p) => placed.push(p),
+            // The SPEC's strict stability rule can leave a disc with no site at all (README,
+            // "No site"; `potential_reference` checks such a case against the brute force): the
+            // packing up to it must still have every property.
+            Err(DepositError::NoSite { .. }) => break,
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(placed)
 }
 
 /// The image of `s` nearest to `p` in x.

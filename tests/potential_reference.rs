@@ -327,12 +327,22 @@ impl Brute {
     }
 }
 
-fn diameters(span: f64, a: f64, b: f64, n: usize, seed: u64) -> (Vec<f64>, PackRng) {
-    sample::diameters(span, a, b, Spacing::Linear, n, seed).unwrap()
+fn compare(span: f64, a: f64, b: f64, n: usize, width: f64, seed: u64) {
+    compare_spaced(Spacing::Linear, span, a, b, n, width, seed);
 }
 
-fn compare(span: f64, a: f64, b: f64, n: usize, width: f64, seed: u64) {
-    let (d, rng_fast) = diameters(span, a, b, n, seed);
+/// Both engines on the same seeded sample, disc by disc; returns how many discs were placed
+/// (fewer than `n` when both found no site for the next one).
+fn compare_spaced(
+    spacing: Spacing,
+    span: f64,
+    a: f64,
+    b: f64,
+    n: usize,
+    width: f64,
+    seed: u64,
+) -> usize {
+    let (d, rng_fast) = sample::diameters(span, a, b, spacing, n, seed).unwrap();
     let mut rng_brute = rng_fast.clone();
     let d_min = d.iter().copied().fold(f64::INFINITY, f64::min);
     let mut brute = Brute {
@@ -346,7 +356,7 @@ fn compare(span: f64, a: f64, b: f64, n: usize, width: f64, seed: u64) {
         let brute_site = brute.place(r, &mut rng_brute);
         let (p, (q, pair)) = match (p, brute_site) {
             (Ok(p), Some(b)) => (p, b),
-            (Err(_), None) => return,
+            (Err(_), None) => return i,
             (p, b) => panic!("span {span} a {a} b {b:?} width {width} seed {seed}: disc {i}: fast {p:?}, brute {b:?}"),
         };
         assert!(
@@ -372,6 +382,24 @@ fn compare(span: f64, a: f64, b: f64, n: usize, width: f64, seed: u64) {
             r,
         });
     }
+    d.len()
+}
+
+/// A case the property test drew (large-favouring shape, s ≈ 0.97, a 7.5 d_max box): under the
+/// SPEC's strict stability rule disc 119 has no stable, free, reachable site, and the brute
+/// force agrees with the engine on every disc before it and on that.
+#[test]
+fn no_site_agrees_with_brute_force() {
+    let placed = compare_spaced(
+        Spacing::Geometric,
+        0.9656947933300835,
+        3.370928686049872,
+        0.6333622859275602,
+        120,
+        7.472073571523583,
+        979505954814726751,
+    );
+    assert_eq!(placed, 119);
 }
 
 #[test]
