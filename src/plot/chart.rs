@@ -148,10 +148,15 @@ impl Chart {
         let log = self.x_log10;
         let x_fmt = move |v: &f64| {
             if log {
-                format!("{:.3}", 10f64.powf(*v))
-                    .trim_end_matches('0')
-                    .trim_end_matches('.')
-                    .to_string()
+                // Three significant digits: 10^1.2 reads 15.8, not 15.849; 10^1 reads 10.
+                let q = 10f64.powf(*v);
+                let decimals = (2 - q.abs().log10().floor() as i32).max(0) as usize;
+                let t = format!("{q:.decimals$}");
+                if t.contains('.') {
+                    t.trim_end_matches('0').trim_end_matches('.').to_string()
+                } else {
+                    t
+                }
             } else {
                 format!("{v:.2}")
                     .trim_end_matches('0')
