@@ -133,6 +133,44 @@ impl Chart {
         (padded(xs.into_iter()), padded(ys.into_iter()))
     }
 
+    /// The corner of the plot area holding the fewest drawn points (series means and points
+    /// along the reference marks), for the legend; ties go to the upper left, then clockwise.
+    fn legend_corner(&self, x: (f64, f64), y: (f64, f64)) -> SeriesLabelPosition {
+        let mut points: Vec<(f64, f64)> = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| (p.x, p.mean)))
+            .collect();
+        for m in &self.references {
+            for r in &m.marks {
+                match *r {
+                    Reference::Point(px, py) => points.push((px, py)),
+                    Reference::Segment(x0, y0, x1, y1) => points.extend((0..=10).map(|i| {
+                        let t = f64::from(i) / 10.0;
+                        (x0 + t * (x1 - x0), y0 + t * (y1 - y0))
+                    })),
+                }
+            }
+        }
+        let corners = [
+            (SeriesLabelPosition::UpperLeft, false, true),
+            (SeriesLabelPosition::UpperRight, true, true),
+            (SeriesLabelPosition::LowerRight, true, false),
+            (SeriesLabelPosition::LowerLeft, false, false),
+        ];
+        let inside = |&(px, py): &(f64, f64), right: bool, upper: bool| {
+            let u = (px - x.0) / (x.1 - x.0);
+            let v = (py - y.0) / (y.1 - y.0);
+            (if right { u > 0.55 } else { u < 0.45 }) && (if upper { v > 0.6 } else { v < 0.4 })
+        };
+        corners
+            .into_iter()
+            .min_by_key(|&(_, right, upper)| {
+                points.iter().filter(|p| inside(p, right, upper)).count()
+            })
+            .map_or(SeriesLabelPosition::UpperLeft, |c| c.0)
+    }
+
     /// Draw on `root`.
     pub fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let err = |e: &dyn std::fmt::Display| e.to_string();
@@ -246,7 +284,7 @@ impl Chart {
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 15))
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(self.legend_corner((x0, x1), (y0, y1)))
             .draw()
             .map_err(|e| err(&e))?;
         root.present().map_err(|e| err(&e))
@@ -286,4 +324,48 @@ pub fn write_both(
 /// Write `chart` as `stem.svg` and `stem.png`.
 pub fn write_chart(chart: &Chart, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
     write_both(stem, SIZE, |r| chart.draw(r), |r| chart.draw(r))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chart(points: &[(f64, f64)]) -> Chart {
+        Chart {
+            title: String::new(),
+            x_desc: String::new(),
+            y_desc: String::new(),
+            x_log10: false,
+            series: vec![Series {
+                label: "s".into(),
+                points: points
+                    .iter()
+                    .map(|&(x, mean)| Stat {
+                        x,
+                        mean,
+                        lo: mean,
+                        hi: mean,
+                    })
+                    .collect(),
+                markers: true,
+            }],
+            references: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn legend_goes_to_an_empty_corner() {
+        let rising = chart(&[(0.0, 0.0), (0.5, 0.5), (1.0, 1.0)]);
+        let ((x0, x1), (y0, y1)) = rising.ranges();
+        assert!(matches!(
+            rising.legend_corner((x0, x1), (y0, y1)),
+            SeriesLabelPosition::UpperLeft
+        ));
+        let high_left = chart(&[(0.0, 1.0), (0.1, 0.95), (0.5, 0.5), (1.0, 0.0)]);
+        let ((x0, x1), (y0, y1)) = high_left.ranges();
+        assert!(matches!(
+            high_left.legend_corner((x0, x1), (y0, y1)),
+            SeriesLabelPosition::UpperRight
+        ));
+    }
 }
