@@ -10,21 +10,14 @@ use polypack::deposit::{Deposition, PackSpec, Protocol};
 use polypack::geometry::Particle;
 use polypack::msgs::polypack_msgs::ParticleBatch;
 use polypack::msgs::RosMessage;
-use polypack::psd::{PsdParams, Spacing};
+use polypack::psd::PsdParams;
 
 /// The spec of the demo's flags below (d_max 1, the other PSD flags at their defaults).
 fn spec() -> PackSpec {
     PackSpec {
         psd: PsdParams {
-            span: 0.5,
-            a: 1.0,
-            b: 1.0,
-            d_max: 1.0,
-            classes: 10,
-            spacing: Spacing::Linear,
-            per_class_min: 10,
             n_min: 1500,
-            n_max: 100_000,
+            ..PsdParams::default()
         },
         protocol: Protocol::Potential,
         width: 15.0,

@@ -2,6 +2,8 @@
 //! another process (with its delivery latency), the slow-consumer policy, the quantile helper.
 #![cfg(feature = "iceoryx2")]
 
+mod child;
+
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -89,13 +91,7 @@ fn every_batch_reaches_another_process() {
         std::thread::sleep(Duration::from_micros(500));
     }
     let elapsed = t0.elapsed();
-    let out = child.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "subscriber failed:\n{stdout}");
-    let line = stdout
-        .lines()
-        .find_map(|l| l.find("RECEIVED").map(|i| &l[i..]))
-        .unwrap_or_else(|| panic!("no summary from the subscriber:\n{stdout}"));
+    let line = child::received_summary(child);
     eprintln!("published {RUN_DISCS} discs in {elapsed:?}; subscriber: {line}");
     assert!(line.starts_with(&format!("RECEIVED {} batches", RUN_DISCS / BATCH)));
     assert_eq!(tx.missed_deliveries(), 0);

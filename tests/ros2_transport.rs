@@ -2,6 +2,8 @@
 //! of a 10^5-disc run received by a subscriber in another process.
 #![cfg(feature = "ros2")]
 
+mod child;
+
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -238,13 +240,7 @@ fn every_batch_of_a_1e5_disc_run_reaches_another_process() {
     transport
         .publish(&Outbound::new(Body::Status(&done)))
         .unwrap();
-    let out = child.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "subscriber failed:\n{stdout}");
-    let line = stdout
-        .lines()
-        .find_map(|l| l.find("RECEIVED").map(|i| &l[i..]))
-        .unwrap_or_else(|| panic!("no summary from the subscriber:\n{stdout}"));
+    let line = child::received_summary(child);
     eprintln!("publish of {RUN_DISCS} discs took {publish_time:?}; subscriber: {line}");
     assert!(line.starts_with(&format!(
         "RECEIVED {} batches {RUN_DISCS} discs",

@@ -31,7 +31,7 @@ use super::walk::{Reach, Start, Walker};
 use crate::geometry::{Disc, Support};
 use crate::rng::{self, PackRng};
 use std::cmp::Reverse;
-use std::collections::{BTreeMap, BinaryHeap, HashMap};
+use std::collections::{BTreeMap, BinaryHeap, HashMap, HashSet};
 use std::f64::consts::TAU;
 
 /// Ratio between the largest and the smallest radius of one search bin.
@@ -580,6 +580,8 @@ impl Potential {
         });
         queue.sort_unstable();
         queue.dedup();
+        // A closed face can hold thousands of front discs: membership by set, order by queue.
+        let mut queued: HashSet<u32> = queue.iter().copied().collect();
         let mut closed = Vec::new();
         let mut i = 0;
         while i < queue.len() {
@@ -595,7 +597,7 @@ impl Potential {
                 self.front.remove(m, disc);
             }
             for p in closed.drain(..) {
-                if !queue.contains(&p) {
+                if queued.insert(p) {
                     queue.push(p);
                 }
             }

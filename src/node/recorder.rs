@@ -37,11 +37,7 @@ pub struct RecorderSink {
 }
 
 fn failed(topic: Topic, e: RecordError) -> TransportError {
-    TransportError::Publish {
-        middleware: NAME,
-        topic,
-        reason: e.to_string(),
-    }
+    TransportError::publish(NAME, topic, e)
 }
 
 impl RecorderSink {
@@ -140,10 +136,7 @@ impl Sink for RecorderSink {
             Some(open) => open
                 .recorder
                 .flush_if_due()
-                .map_err(|e| TransportError::Setup {
-                    middleware: NAME,
-                    reason: format!("flush: {e}"),
-                }),
+                .map_err(|e| TransportError::setup(NAME, format!("flush: {e}"))),
             None => Ok(()),
         }
     }
@@ -151,10 +144,10 @@ impl Sink for RecorderSink {
     fn close(&self) -> Result<(), TransportError> {
         match self.lock().take() {
             Some(open) => {
-                let files = open.recorder.finish().map_err(|e| TransportError::Setup {
-                    middleware: NAME,
-                    reason: e.to_string(),
-                })?;
+                let files = open
+                    .recorder
+                    .finish()
+                    .map_err(|e| TransportError::setup(NAME, e))?;
                 for f in files {
                     tracing::info!(file = %f.display(), "recorded");
                 }

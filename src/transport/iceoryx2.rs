@@ -371,20 +371,13 @@ impl Sink for IceoryxTransport {
         };
         self.publish_batch(b.request_id, b.sequence, b.first_id, b.particles)
             .map(drop)
-            .map_err(|e| TransportError::Publish {
-                middleware: NAME,
-                topic: msg.topic(),
-                reason: e.to_string(),
-            })
+            .map_err(|e| TransportError::publish(NAME, msg.topic(), e))
     }
 }
 
 impl From<IceoryxError> for TransportError {
     fn from(e: IceoryxError) -> Self {
-        TransportError::Setup {
-            middleware: NAME,
-            reason: e.to_string(),
-        }
+        TransportError::setup(NAME, e)
     }
 }
 

@@ -134,6 +134,25 @@ pub enum TransportError {
     },
 }
 
+impl TransportError {
+    /// [`TransportError::Setup`] of `middleware` with the message of `e`.
+    pub fn setup(middleware: &'static str, e: impl std::fmt::Display) -> Self {
+        Self::Setup {
+            middleware,
+            reason: e.to_string(),
+        }
+    }
+
+    /// [`TransportError::Publish`] of `middleware` on `topic` with the message of `e`.
+    pub fn publish(middleware: &'static str, topic: Topic, e: impl std::fmt::Display) -> Self {
+        Self::Publish {
+            middleware,
+            topic,
+            reason: e.to_string(),
+        }
+    }
+}
+
 /// Consecutive deposited discs of one run, as the node streams them.
 #[derive(Clone, Copy, Debug)]
 pub struct Batch<'a> {

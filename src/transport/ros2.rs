@@ -447,20 +447,13 @@ impl Sink for Ros2Transport {
             Body::Status(_) => self.status.publish_raw(raw),
             Body::Descriptors(_) => self.descriptors.publish_raw(raw),
         }
-        .map_err(|e| TransportError::Publish {
-            middleware: NAME,
-            topic: msg.topic(),
-            reason: e.to_string(),
-        })
+        .map_err(|e| TransportError::publish(NAME, msg.topic(), e))
     }
 }
 
 impl From<Ros2Error> for TransportError {
     fn from(e: Ros2Error) -> Self {
-        TransportError::Setup {
-            middleware: NAME,
-            reason: e.to_string(),
-        }
+        TransportError::setup(NAME, e)
     }
 }
 

@@ -24,10 +24,7 @@ const NAME: &str = "zenoh";
 pub const TOOL_CONNECT_TIMEOUT_MS: i64 = 10_000;
 
 fn setup(e: impl std::fmt::Display) -> TransportError {
-    TransportError::Setup {
-        middleware: NAME,
-        reason: e.to_string(),
-    }
+    TransportError::setup(NAME, e)
 }
 
 /// Which side of the node a session is on.
@@ -224,11 +221,7 @@ impl Sink for ZenohTransport {
     fn publish(&self, msg: &Outbound<'_>) -> Result<(), TransportError> {
         let topic = msg.topic();
         self.put(&topic.key(&self.namespace), msg.cdr())
-            .map_err(|e| TransportError::Publish {
-                middleware: NAME,
-                topic,
-                reason: e.to_string(),
-            })
+            .map_err(|e| TransportError::publish(NAME, topic, e))
     }
 
     fn close(&self) -> Result<(), TransportError> {
