@@ -71,8 +71,13 @@ pub enum Turn {
 fn crossing(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64) -> Option<([f64; 2], f64, f64)> {
     let (dx, dy) = (o[0] - c[0], o[1] - c[1]);
     let d2 = dx * dx + dy * dy;
+    let reach = big + big_o;
+    // Far apart beyond any rounding: no square root needed.
+    if d2 > reach * reach * (1.0 + 1e-9) {
+        return None;
+    }
     let d = d2.sqrt();
-    if d >= big + big_o || d <= (big - big_o).abs() {
+    if d >= reach || d <= (big - big_o).abs() {
         return None;
     }
     let cos_a = ((d2 + big * big - big_o * big_o) / (2.0 * d * big)).clamp(-1.0, 1.0);
@@ -89,6 +94,16 @@ pub fn entry_angle(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64, turn: Turn) -
         Turn::Clockwise => phi + alpha,
         Turn::CounterClockwise => phi - alpha,
     })
+}
+
+/// The arc of the circle `(c, big)` inside the circle `(o, big_o)`, from its counter-clockwise
+/// end to its clockwise end (both as [`entry_angle`] gives them, bit for bit); `None` if the
+/// circles do not cross.
+pub fn covered_arc(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64) -> Option<(f64, f64)> {
+    let ([dx, dy], _, cos_a) = crossing(c, big, o, big_o)?;
+    let alpha = cos_a.acos();
+    let phi = dy.atan2(dx);
+    Some((phi - alpha, phi + alpha))
 }
 
 /// Unit vector from `c` to the point of [`entry_angle`], without trigonometric calls (equal to

@@ -18,9 +18,10 @@
 //!   range of the sample is cut into geometric bins; each bin has a min-heap of the pairs that
 //!   may serve it, keyed by a lower bound of their site height.
 //! - **Search.** For a disc of radius r, pairs are popped in key order from r's bin and tested
-//!   exactly (site, stability, overlap with front discs within 1e−9·d_min, reachability by
-//!   walking); the search stops when the next key exceeds the best site found. A blocker found
-//!   on the way is turned into an excluded radius interval for that pair.
+//!   exactly (site, stability, overlap with front discs within 1e−9·d_min). Reachability (by
+//!   walking) is decided only for the lowest free, stable site found, once the next key exceeds
+//!   its height; the search stops at the first reachable one. A blocker found on the way is
+//!   turned into an excluded radius interval for that pair.
 
 use super::circle::{self, TOP};
 use super::floor;
@@ -69,7 +70,7 @@ struct Bin {
 
 /// What testing a pair at one radius found.
 enum Outcome {
-    /// A valid, reachable site.
+    /// A free, stable site (reachability not yet decided).
     Site([f64; 2]),
     /// Not valid now; keep the entry as it is.
     Keep,
@@ -84,6 +85,19 @@ enum Outcome {
 /// Whether angle `th` lies on the arc from `u` counter-clockwise to `v` (radians, `u ≤ v`).
 fn in_arc(th: f64, u: f64, v: f64) -> bool {
     (th - u).rem_euclid(TAU) < v - u
+}
+
+/// An angle inside the arc from `u` counter-clockwise to `v` at (about) its highest point.
+fn highest_inner(u: f64, v: f64) -> f64 {
+    if in_arc(TOP, u, v) {
+        return TOP;
+    }
+    let inset = 1e-3 * (v - u);
+    if u.sin() > v.sin() {
+        u + inset
+    } else {
+        v - inset
+    }
 }
 
 /// Non-negative f64 to an order-preserving integer key.
@@ -328,19 +342,18 @@ impl Potential {
             );
             return rekey(self.bin_key(slot, lo, hi));
         }
-        let right = if da.x > db.x { (ja, da) } else { (kb, db) };
+        Outcome::Site(site)
+    }
+
+    /// Whether the free, stable site `site` of pair `slot` for radius `r` is reachable from
+    /// above: walked from the site along the right support's dilated circle.
+    fn reachable(&self, slot: u32, site: [f64; 2], r: f64) -> bool {
+        let p = &self.pairs[slot as usize];
+        let (da, db) = self.pair_discs(p);
+        let (id, disc) = if da.x > db.x { (p.j, da) } else { (p.k, db) };
         let walker = Walker::new(&self.front, self.width, r, self.r_max);
-        let theta = (site[1] - right.1.y).atan2(site[0] - right.1.x);
-        let start = Start::Circle {
-            id: right.0,
-            disc: right.1,
-            theta,
-        };
-        if walker.walk(start, &mut Vec::new()) == Reach::Outer {
-            Outcome::Site(site)
-        } else {
-            Outcome::Keep
-        }
+        let theta = (site[1] - disc.y).atan2(site[0] - disc.x);
+        walker.walk(Start::Circle { id, disc, theta }, &mut Vec::new()) == Reach::Outer
     }
 
     /// A lower bound of the site height of pair `slot` over its allowed radii in `[lo, hi]`,
@@ -359,14 +372,32 @@ impl Potential {
 
     fn place_on_pair(&mut self, r: f64) -> Option<Placement> {
         let b = self.bin_of(r);
+        // Free, stable sites popped so far whose reachability is not yet decided: a site is
+        // walked only once no entry left in the heap can hold a lower one.
+        let mut found: Vec<([f64; 2], u32)> = Vec::new();
         let mut best: Option<([f64; 2], u32)> = None;
         let mut retry: Vec<Entry2> = Vec::new();
-        while let Some(&Reverse(top)) = self.bins[b].heap.peek() {
-            if let Some((s, _)) = best {
-                if top.key > key_bits(s[1]) {
-                    break;
+        loop {
+            let next = self.bins[b].heap.peek().map(|&Reverse(e)| e);
+            let lowest = (0..found.len()).min_by(|&i, &j| {
+                let (s, t) = (found[i].0, found[j].0);
+                s[1].total_cmp(&t[1])
+                    .then(self.wrap(s[0]).total_cmp(&self.wrap(t[0])))
+            });
+            if let Some(i) = lowest {
+                let (site, slot) = found[i];
+                if next.is_none_or(|t| t.key > key_bits(site[1])) {
+                    found.remove(i);
+                    if self.reachable(slot, site, r) {
+                        best = Some((site, slot));
+                        break;
+                    }
+                    continue;
                 }
             }
+            let Some(top) = next else {
+                break;
+            };
             self.bins[b].heap.pop();
             let p = &self.pairs[top.slot as usize];
             if !p.live || p.gen != top.gen {
@@ -374,12 +405,7 @@ impl Potential {
             }
             match self.test_pair(top.slot, r, b) {
                 Outcome::Site(site) => {
-                    let better = best.is_none_or(|(s, _)| {
-                        site[1] < s[1] || (site[1] == s[1] && self.wrap(site[0]) < self.wrap(s[0]))
-                    });
-                    if better {
-                        best = Some((site, top.slot));
-                    }
+                    found.push((site, top.slot));
                     retry.push(top);
                 }
                 Outcome::Keep => retry.push(top),
@@ -507,16 +533,19 @@ impl Potential {
         let disc = self.discs[m as usize];
         let big = disc.r + r;
         let c = [disc.x, disc.y];
+        // A free upward ray from the top of the dilated circle (which the ray test also finds
+        // covered when a neighbour covers it) proves the disc borders the unbounded face.
+        let walker = Walker::new(&self.front, self.width, r, self.r_max);
+        if walker.free_up(circle::at(c, big, TOP), Some((m, disc))) {
+            return false;
+        }
         let mut covered = Vec::new();
         self.front.for_each_near(disc.x, disc.y, big + r, |e| {
             if e.id == m && (e.disc.x - disc.x).abs() < 1e-9 {
                 return;
             }
             let o = [e.disc.x, e.disc.y];
-            if let (Some(hi), Some(lo)) = (
-                circle::entry_angle(c, big, o, e.disc.r + r, circle::Turn::Clockwise),
-                circle::entry_angle(c, big, o, e.disc.r + r, circle::Turn::CounterClockwise),
-            ) {
+            if let Some((lo, hi)) = circle::covered_arc(c, big, o, e.disc.r + r) {
                 covered.push((lo, hi - lo));
             }
         });
@@ -527,12 +556,6 @@ impl Potential {
             covered.push((a, b + TAU - a));
         }
         let mut arcs = floor::arc_gaps(&mut covered);
-        let walker = Walker::new(&self.front, self.width, r, self.r_max);
-        let top_free = arcs.iter().any(|&(u, v)| in_arc(TOP, u, v))
-            && walker.free_up(circle::at(c, big, TOP), Some((m, disc)));
-        if top_free {
-            return false;
-        }
         // Points now covered stay covered: forget them.
         if let Some(known) = self.bounded.get_mut(&m) {
             known.retain(|&th| arcs.iter().any(|&(u, v)| in_arc(th, u, v)));
@@ -553,7 +576,7 @@ impl Potential {
                 continue;
             }
             let mut visited = Vec::new();
-            let theta = 0.5 * (u + v);
+            let theta = highest_inner(u, v);
             match walker.walk(Start::Circle { id: m, disc, theta }, &mut visited) {
                 Reach::Outer => return false,
                 Reach::Pocket | Reach::Tunnel => {

@@ -7,7 +7,8 @@
 //! a point with a free vertical ray upward — the top of the highest dilated circle is such a
 //! point, and the unbounded face's boundary is one curve — so the walk answers:
 //! - [`Reach::Outer`] as soon as it passes a circle top (or a floor stretch) whose upward ray
-//!   meets no obstacle;
+//!   meets no obstacle, or when it starts on the upper half of a circle with a free upward ray
+//!   (leaving that circle upward, the ray is free of it too);
 //! - [`Reach::Pocket`] when it comes back to its start (a bounded face);
 //! - [`Reach::Tunnel`] when it has gone once around the periodic box without such a point (a
 //!   face that wraps around the box under a roof).
@@ -168,6 +169,16 @@ impl<'a> Walker<'a> {
             Start::Circle { disc, theta, .. } => circle::at([disc.x, disc.y], disc.r + r, theta)[0],
             Start::Floor { x } => x,
         };
+        if let Start::Circle { id, disc, theta } = start {
+            if theta.sin() > 0.0 {
+                let p = circle::at([disc.x, disc.y], disc.r + r, theta);
+                span[0] = span[0].min(p[0]);
+                span[1] = span[1].max(p[0]);
+                if self.free_up(p, Some((id, disc))) {
+                    return Reach::Outer;
+                }
+            }
+        }
         let mut pos = start;
         for step in 0..limit {
             match pos {
