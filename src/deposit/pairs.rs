@@ -11,13 +11,15 @@
 
 use super::circle;
 use crate::geometry::Disc;
+use smallvec::SmallVec;
 
 /// Relative margin by which excluded radius intervals are shrunk at each finite end.
 const MARGIN: f64 = 1e-9;
 
-/// A set of excluded radii: disjoint open intervals, sorted.
+/// A set of excluded radii: disjoint open intervals, sorted (the first two kept inline: most
+/// pairs have no more, and pairs come and go at every placement).
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Excluded(Vec<(f64, f64)>);
+pub struct Excluded(SmallVec<[(f64, f64); 2]>);
 
 impl Excluded {
     /// Whether radius `r` is excluded.
@@ -63,7 +65,7 @@ impl Excluded {
             return;
         }
         let (mut lo, mut hi) = (a, b);
-        self.0.retain(|&(x, y)| {
+        self.0.retain(|&mut (x, y)| {
             if y < lo || x > hi {
                 true
             } else {
