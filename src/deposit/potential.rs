@@ -84,7 +84,7 @@ enum Outcome {
 
 /// Whether angle `th` lies on the arc from `u` counter-clockwise to `v` (radians, `u ≤ v`).
 fn in_arc(th: f64, u: f64, v: f64) -> bool {
-    (th - u).rem_euclid(TAU) < v - u
+    circle::sweep(u, th, circle::Turn::CounterClockwise) < v - u
 }
 
 /// An angle inside the arc from `u` counter-clockwise to `v` at (about) its highest point.
@@ -98,6 +98,14 @@ fn highest_inner(u: f64, v: f64) -> f64 {
     } else {
         v - inset
     }
+}
+
+/// Whether the gap between discs `a` and `b` may be below `gap` (a hair generous, so that
+/// rounding never drops a pair: the exact tests come later).
+fn near(a: Disc, b: Disc, gap: f64) -> bool {
+    let (dx, dy) = (a.x - b.x, a.y - b.y);
+    let lim = a.r + b.r + gap;
+    dx * dx + dy * dy < lim * lim * (1.0 + 1e-9)
 }
 
 /// Non-negative f64 to an order-preserving integer key.
@@ -455,8 +463,7 @@ impl Potential {
         self.front
             .for_each_near(disc.x, disc.y, disc.r + 2.0 * self.r_max, |e| {
                 let shift = ((e.disc.x - self.discs[e.id as usize].x) / self.width).round() as i8;
-                let d = (e.disc.x - disc.x).hypot(e.disc.y - disc.y);
-                if d < disc.r + e.disc.r + 2.0 * self.r_max && !(e.id == n && shift <= 0) {
+                if near(e.disc, disc, 2.0 * self.r_max) && !(e.id == n && shift <= 0) {
                     partners.push((e.id, shift));
                 }
             });
@@ -596,8 +603,7 @@ impl Potential {
         let r = self.r_min;
         let mut queue = vec![n];
         self.front.for_each_near(d.x, d.y, d.r + 2.0 * r, |e| {
-            let dist = (e.disc.x - d.x).hypot(e.disc.y - d.y);
-            if e.id != n && dist < d.r + e.disc.r + 2.0 * r {
+            if e.id != n && near(e.disc, d, 2.0 * r) {
                 queue.push(e.id);
             }
         });
