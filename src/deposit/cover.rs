@@ -54,6 +54,8 @@ pub struct CoverGrid {
     discs: Vec<Disc>,
     /// First listing of each cell (row-major), `NIL` when empty.
     head: Vec<u32>,
+    /// Rows of `head`.
+    rows: i64,
     /// Listings, chained per cell.
     links: Vec<Link>,
     /// Per column, the highest disc top (`y + r`) listed there (−∞ when none).
@@ -77,6 +79,7 @@ impl CoverGrid {
             inv_cw: 1.0 / cw,
             discs: Vec::with_capacity(diameters.len()),
             head: Vec::new(),
+            rows: 0,
             links: Vec::with_capacity(listings),
             col_top: vec![f64::NEG_INFINITY; ncols as usize],
         }
@@ -105,19 +108,15 @@ impl CoverGrid {
         floor(x * self.inv_cw)
     }
 
-    fn rows(&self) -> i64 {
-        self.head.len() as i64 / self.ncols
-    }
-
     /// Store a disc (centre x in `[0, L)`) under the next id, `len()`.
     pub fn insert(&mut self, disc: Disc) {
         let id = u32::try_from(self.discs.len()).expect("cover grid: more than 2^32 discs");
         self.discs.push(disc);
         let (a0, a1) = (self.col(disc.x - disc.r), self.col(disc.x + disc.r));
         let (b0, b1) = (self.row(disc.y - disc.r), self.row(disc.y + disc.r));
-        let need = ((b1 + 1) * self.ncols) as usize;
-        if self.head.len() < need {
-            self.head.resize(need, NIL);
+        if self.rows <= b1 {
+            self.rows = b1 + 1;
+            self.head.resize((self.rows * self.ncols) as usize, NIL);
         }
         let top = disc.y + disc.r;
         for kc in a0..=a1 {
@@ -153,8 +152,8 @@ impl CoverGrid {
     }
 
     /// The unwrapped columns `q0..=q1` as (column in `[0, ncols)`, lap: multiple of the box
-    /// width to add), without a division per column.
-    fn columns(&self, q0: i64, q1: i64) -> impl Iterator<Item = (i64, i64)> {
+    /// width to add), without a division per column (clone it to walk them again).
+    fn columns(&self, q0: i64, q1: i64) -> impl Iterator<Item = (i64, i64)> + Clone {
         let n = self.ncols;
         let (mut col, mut lap) = (q0.rem_euclid(n), q0.div_euclid(n));
         (q0..=q1).map(move |_| {
@@ -196,16 +195,16 @@ impl CoverGrid {
     /// Call `f` once for every image whose bounding square meets the rectangle `x × y` (and
     /// possibly a few that only come near it: callers test exact distances).
     pub fn for_each_in_rect(&self, x: [f64; 2], y: [f64; 2], mut f: impl FnMut(Entry)) {
-        let p1 = self.row(y[1]).min(self.rows() - 1);
+        let p1 = self.row(y[1]).min(self.rows - 1);
         if y[1] < 0.0 || p1 < 0 {
             return;
         }
         let p0 = self.row(y[0]);
-        let (q0, q1) = (self.col(x[0]), self.col(x[1]));
+        let columns = self.columns(self.col(x[0]), self.col(x[1]));
         for row in p0..=p1 {
             // Report each image in the first cell of the query that lists it.
             let need_row = if row == p0 { 0 } else { FIRST_ROW };
-            for (i, c) in self.columns(q0, q1).enumerate() {
+            for (i, c) in columns.clone().enumerate() {
                 let need = need_row | if i == 0 { 0 } else { FIRST_COL };
                 self.visit(row, c, need, &mut f);
             }
@@ -218,16 +217,16 @@ impl CoverGrid {
     /// height that no disc top not yet reported reaches (∞ in the first row; return `true` to
     /// stop), then `f(Some(image), bound)` for each image first met in that row.
     pub fn scan_down(&self, x: [f64; 2], y_hi: f64, mut f: impl FnMut(Option<Entry>, f64) -> bool) {
-        let (q0, q1) = (self.col(x[0]), self.col(x[1]));
-        let top = self
-            .columns(q0, q1)
+        let columns = self.columns(self.col(x[0]), self.col(x[1]));
+        let top = columns
+            .clone()
             .map(|(col, _)| self.col_top[col as usize])
             .fold(f64::NEG_INFINITY, f64::max);
         let y_hi = y_hi.min(top);
         if y_hi < 0.0 {
             return;
         }
-        let p1 = self.row(y_hi).min(self.rows() - 1);
+        let p1 = self.row(y_hi).min(self.rows - 1);
         for row in (0..=p1).rev() {
             let bound = if row == p1 {
                 f64::INFINITY
@@ -238,7 +237,7 @@ impl CoverGrid {
                 return;
             }
             let need_row = if row == p1 { 0 } else { TOP_ROW };
-            for (i, c) in self.columns(q0, q1).enumerate() {
+            for (i, c) in columns.clone().enumerate() {
                 let need = need_row | if i == 0 { 0 } else { FIRST_COL };
                 self.visit(row, c, need, &mut |e| {
                     f(Some(e), bound);
