@@ -34,16 +34,24 @@ pub fn pair_site(a: Disc, b: Disc, r: f64) -> Option<[f64; 2]> {
 
 /// The point of disc `s`'s surface that a disc centred at `p` touches.
 pub fn contact_point(p: [f64; 2], s: Disc) -> [f64; 2] {
+    contact_point_at(p, s, (p[0] - s.x).hypot(p[1] - s.y))
+}
+
+/// [`contact_point`] given the distance `d` from `p` to `s`'s centre (`hypot` of the
+/// separation, either sign).
+pub fn contact_point_at(p: [f64; 2], s: Disc, d: f64) -> [f64; 2] {
     let (dx, dy) = (p[0] - s.x, p[1] - s.y);
-    let d = dx.hypot(dy);
     [s.x + dx * s.r / d, s.y + dy * s.r / d]
 }
 
 /// SPEC §3 stability on two discs: both contact points lie below the centre `p` and `p`'s x lies
 /// strictly between the contact points' x.
 pub fn is_stable(p: [f64; 2], a: Disc, b: Disc) -> bool {
-    let ca = contact_point(p, a);
-    let cb = contact_point(p, b);
+    is_stable_on(p, contact_point(p, a), contact_point(p, b))
+}
+
+/// [`is_stable`] given the two contact points.
+pub fn is_stable_on(p: [f64; 2], ca: [f64; 2], cb: [f64; 2]) -> bool {
     ca[1] < p[1] && cb[1] < p[1] && ca[0].min(cb[0]) < p[0] && p[0] < ca[0].max(cb[0])
 }
 

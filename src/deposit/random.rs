@@ -46,8 +46,11 @@ pub struct RandomFall {
     grid: CoverGrid,
     /// Slack added to every query region (a length far below any disc, above rounding).
     margin: f64,
-    /// Scratch list of the discs touching a resting position.
-    touching: Vec<Entry>,
+    /// Scratch list of the discs touching a resting position, with their distance from it
+    /// when known.
+    touching: Vec<(Entry, Option<f64>)>,
+    /// Scratch list of the contact points of `touching`.
+    contacts: Vec<[f64; 2]>,
     wedged: u64,
 }
 
@@ -133,6 +136,7 @@ impl RandomFall {
             grid: CoverGrid::new(width, cell, diameters),
             margin: 1e-8 * d_max,
             touching: Vec::new(),
+            contacts: Vec::new(),
             wedged: 0,
         }
     }
@@ -377,7 +381,7 @@ impl RandomFall {
     ) -> Result<Motion, Rest> {
         let touching = &mut self.touching;
         touching.clear();
-        touching.extend([on, k]);
+        touching.extend([(on, None), (k, None)]);
         let m = r + self.margin;
         self.grid
             .for_each_in_rect([q[0] - m, q[0] + m], [q[1] - m, q[1] + m], |e| {
@@ -388,28 +392,34 @@ impl RandomFall {
                 if !(d2 < (big * (1.0 + 2e-9)).powi(2) && d2 > (big * (1.0 - 2e-9)).powi(2)) {
                     return;
                 }
-                let gap = dx.hypot(dy) - big;
-                if gap.abs() <= 1e-9 * big && !touching.iter().any(|t| same(t, &e)) {
-                    touching.push(e);
+                let d = dx.hypot(dy);
+                if (d - big).abs() <= 1e-9 * big {
+                    match touching.iter_mut().find(|t| same(&t.0, &e)) {
+                        Some(t) => t.1 = Some(d),
+                        None => touching.push((e, Some(d))),
+                    }
                 }
             });
-        touching[2..].sort_by_key(|e| e.id);
+        touching[2..].sort_by_key(|t| t.0.id);
         let touching = &self.touching;
+        self.contacts.clear();
+        self.contacts.extend(touching.iter().map(|&(e, d)| match d {
+            Some(d) => circle::contact_point_at(q, e.disc, d),
+            None => circle::contact_point(q, e.disc),
+        }));
+        let contacts = &self.contacts;
         let support = |e: &Entry| Some(Support::Disc(e.id));
-        for (i, a) in touching.iter().enumerate() {
-            for b in &touching[i + 1..] {
-                if circle::is_stable(q, a.disc, b.disc) {
+        for (i, ((a, _), ca)) in touching.iter().zip(contacts).enumerate() {
+            for ((b, _), cb) in touching[i + 1..].iter().zip(&contacts[i + 1..]) {
+                if circle::is_stable_on(q, *ca, *cb) {
                     return Err((q, [support(a), support(b)]));
                 }
             }
         }
-        let below = |s: &Entry| {
-            let cp = circle::contact_point(q, s.disc);
-            (cp[1] < q[1]).then(|| (cp[0] - q[0]).abs())
-        };
         let pivot = touching
             .iter()
-            .filter_map(|e| below(e).map(|d| (d, *e)))
+            .zip(contacts)
+            .filter_map(|((e, _), cp)| (cp[1] < q[1]).then(|| ((cp[0] - q[0]).abs(), *e)))
             .min_by(|a, b| a.0.total_cmp(&b.0));
         let Some((_, pivot)) = pivot else {
             return Ok(Motion::Fall {
@@ -422,7 +432,7 @@ impl RandomFall {
         let pc = [pivot.disc.x, pivot.disc.y];
         let pbig = pivot.disc.r + r;
         let theta = (q[1] - pc[1]).atan2(q[0] - pc[0]);
-        let blocker = touching.iter().find(|o| {
+        let blocker = touching.iter().map(|t| &t.0).find(|o| {
             !same(o, &pivot)
                 && circle::entry_angle(pc, pbig, [o.disc.x, o.disc.y], o.disc.r + r, turn)
                     .is_some_and(|a| {
