@@ -36,6 +36,14 @@ const CHUNK_CELLS: f64 = 2.0;
 /// angle between distinct contacts that matters).
 const PSEUDO_TOL: f64 = 1e-6;
 
+/// Longest arc, as a pseudo-angle of travel (see [`diamond`]), screened by its chord: well
+/// under a half turn, so the chord's normal stays long.
+const CHORD_MAX_PSEUDO: f64 = 1.5;
+
+/// Slack of the chord screen in radii of the rolled-on circle (times the normal's length): far
+/// above rounding and above the [`ANGLE_EPS`] of entries just behind the start.
+const CHORD_TOL: f64 = 1e-7;
+
 /// Where a disc comes to rest: its centre and supports.
 type Rest = ([f64; 2], [Option<Support>; 2]);
 
@@ -89,6 +97,18 @@ fn diamond(v: [f64; 2]) -> f64 {
     } else {
         3.0 + x / (x - y)
     }
+}
+
+/// Chord screen of the arc of the circle `(0, big)` from direction `a` to direction `b` (unit
+/// vectors, up to rounding, at most a half turn apart): `[nx, ny, |n|, t]` such that a circle
+/// of radius `rho` around `o` (relative to the centre) with `n·o + rho |n| < t` lies wholly on
+/// the centre's side of the chord, so it meets no point of the arc (nor any point just beyond
+/// its ends).
+fn chord(big: f64, a: [f64; 2], b: [f64; 2]) -> [f64; 4] {
+    let n = [a[0] + b[0], a[1] + b[1]];
+    let len = (n[0] * n[0] + n[1] * n[1]).sqrt();
+    let t = big * (1.0 + a[0] * b[0] + a[1] * b[1] - CHORD_TOL * len);
+    [n[0], n[1], len, t]
 }
 
 /// Exact-tie order of first contacts in a fall: the higher centre, then the one further left.
@@ -290,6 +310,11 @@ impl RandomFall {
             }
         };
         let mut bound = if reach < PI { pseudo(end) } else { 4.0 };
+        // Cheaper screen first: a disc wholly on the near side of the chord from the start to
+        // the bound cannot be entered before the bound.
+        let chord_to =
+            |b: [f64; 2], bound: f64| (bound <= CHORD_MAX_PSEUDO).then(|| chord(big, start, b));
+        let mut plane = chord_to(end, bound);
         // Search the arc chunk by chunk in travel order, each chunk's band of reach `r`: a disc
         // entered within a chunk touches the rolling disc there, so once the best contact lies
         // in the chunks searched, no later chunk can beat it.
@@ -315,6 +340,11 @@ impl RandomFall {
                         return;
                     }
                     let (o, big_o) = ([e.disc.x, e.disc.y], e.disc.r + r);
+                    if let Some([nx, ny, len, t]) = plane {
+                        if nx * (o[0] - c[0]) + ny * (o[1] - c[1]) + big_o * len < t {
+                            return;
+                        }
+                    }
                     // Cheap screen: an entry clearly beyond the best so far cannot win.
                     let Some(w) = circle::entry_direction(c, big, o, big_o, turn) else {
                         return;
@@ -334,7 +364,11 @@ impl RandomFall {
                         };
                         if wins {
                             best = d;
-                            bound = if d == 0.0 { 0.0 } else { ps };
+                            (bound, plane) = if d == 0.0 {
+                                (0.0, chord_to(start, 0.0))
+                            } else {
+                                (ps, chord_to(w, ps))
+                            };
                             hit = Some(Some(e));
                         }
                     }
