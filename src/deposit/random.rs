@@ -453,7 +453,8 @@ impl RandomFall {
         let pivot = touching
             .iter()
             .zip(contacts)
-            .filter_map(|((e, _), cp)| (cp[1] < q[1]).then(|| ((cp[0] - q[0]).abs(), *e)))
+            .filter(|(_, cp)| cp[1] < q[1])
+            .map(|((e, _), cp)| ((cp[0] - q[0]).abs(), *e))
             .min_by(|a, b| a.0.total_cmp(&b.0));
         let Some((_, pivot)) = pivot else {
             return Ok(Motion::Fall {
