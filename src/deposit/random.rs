@@ -189,6 +189,10 @@ impl RandomFall {
                     return false;
                 }
                 let big = e.disc.r + r;
+                // No cap rises above `y + big`: one clearly below the best cannot win.
+                if best.is_some_and(|(_, y)| e.disc.y + big + m < y) {
+                    return false;
+                }
                 let dx = x - e.disc.x;
                 if dx.abs() < big {
                     let cap = e.disc.y + (big * big - dx * dx).sqrt();
