@@ -471,13 +471,20 @@ impl RandomFall {
         let pc = [pivot.disc.x, pivot.disc.y];
         let pbig = pivot.disc.r + r;
         let theta = (q[1] - pc[1]).atan2(q[0] - pc[0]);
+        // Cheap screen: an entry whose pseudo-angle is clearly away from the start's is no
+        // blocker.
+        let t_ps = diamond([(q[0] - pc[0]) / pbig, (q[1] - pc[1]) / pbig]);
         let blocker = touching.iter().map(|t| &t.0).find(|o| {
+            let (oc, big_o) = ([o.disc.x, o.disc.y], o.disc.r + r);
             !same(o, &pivot)
-                && circle::entry_angle(pc, pbig, [o.disc.x, o.disc.y], o.disc.r + r, turn)
-                    .is_some_and(|a| {
-                        let d = circle::sweep(theta, a, turn);
-                        !(ANGLE_EPS..=TAU - ANGLE_EPS).contains(&d)
-                    })
+                && circle::entry_direction(pc, pbig, oc, big_o, turn).is_some_and(|w| {
+                    let p = (diamond(w) - t_ps).abs();
+                    p <= PSEUDO_TOL || p >= 4.0 - PSEUDO_TOL
+                })
+                && circle::entry_angle(pc, pbig, oc, big_o, turn).is_some_and(|a| {
+                    let d = circle::sweep(theta, a, turn);
+                    !(ANGLE_EPS..=TAU - ANGLE_EPS).contains(&d)
+                })
         });
         if let Some(o) = blocker {
             self.wedged += 1;
