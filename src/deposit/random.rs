@@ -36,6 +36,14 @@ const CHUNK_CELLS: f64 = 2.0;
 /// angle between distinct contacts that matters).
 const PSEUDO_TOL: f64 = 1e-6;
 
+/// Longest arc, as a pseudo-angle of travel (see [`diamond`]), screened by its chord: well
+/// under a half turn, so the chord's normal stays long.
+const CHORD_MAX_PSEUDO: f64 = 1.5;
+
+/// Slack of the chord screen in radii of the rolled-on circle (times the normal's length): far
+/// above rounding and above the [`ANGLE_EPS`] of entries just behind the start.
+const CHORD_TOL: f64 = 1e-7;
+
 /// Where a disc comes to rest: its centre and supports.
 type Rest = ([f64; 2], [Option<Support>; 2]);
 
@@ -46,8 +54,11 @@ pub struct RandomFall {
     grid: CoverGrid,
     /// Slack added to every query region (a length far below any disc, above rounding).
     margin: f64,
-    /// Scratch list of the discs touching a resting position.
-    touching: Vec<Entry>,
+    /// Scratch list of the discs touching a resting position, with their distance from it
+    /// when known.
+    touching: Vec<(Entry, Option<f64>)>,
+    /// Scratch list of the contact points of `touching`.
+    contacts: Vec<[f64; 2]>,
     wedged: u64,
 }
 
@@ -86,6 +97,18 @@ fn diamond(v: [f64; 2]) -> f64 {
     } else {
         3.0 + x / (x - y)
     }
+}
+
+/// Chord screen of the arc of the circle `(0, big)` from direction `a` to direction `b` (unit
+/// vectors, up to rounding, at most a half turn apart): `[nx, ny, |n|, t]` such that a circle
+/// of radius `rho` around `o` (relative to the centre) with `n·o + rho |n| < t` lies wholly on
+/// the centre's side of the chord, so it meets no point of the arc (nor any point just beyond
+/// its ends).
+fn chord(big: f64, a: [f64; 2], b: [f64; 2]) -> [f64; 4] {
+    let n = [a[0] + b[0], a[1] + b[1]];
+    let len = (n[0] * n[0] + n[1] * n[1]).sqrt();
+    let t = big * (1.0 + a[0] * b[0] + a[1] * b[1] - CHORD_TOL * len);
+    [n[0], n[1], len, t]
 }
 
 /// Exact-tie order of first contacts in a fall: the higher centre, then the one further left.
@@ -133,6 +156,7 @@ impl RandomFall {
             grid: CoverGrid::new(width, cell, diameters),
             margin: 1e-8 * d_max,
             touching: Vec::new(),
+            contacts: Vec::new(),
             wedged: 0,
         }
     }
@@ -165,6 +189,10 @@ impl RandomFall {
                     return false;
                 }
                 let big = e.disc.r + r;
+                // No cap rises above `y + big`: one clearly below the best cannot win.
+                if best.is_some_and(|(_, y)| e.disc.y + big + m < y) {
+                    return false;
+                }
                 let dx = x - e.disc.x;
                 if dx.abs() < big {
                     let cap = e.disc.y + (big * big - dx * dx).sqrt();
@@ -286,6 +314,11 @@ impl RandomFall {
             }
         };
         let mut bound = if reach < PI { pseudo(end) } else { 4.0 };
+        // Cheaper screen first: a disc wholly on the near side of the chord from the start to
+        // the bound cannot be entered before the bound.
+        let chord_to =
+            |b: [f64; 2], bound: f64| (bound <= CHORD_MAX_PSEUDO).then(|| chord(big, start, b));
+        let mut plane = chord_to(end, bound);
         // Search the arc chunk by chunk in travel order, each chunk's band of reach `r`: a disc
         // entered within a chunk touches the rolling disc there, so once the best contact lies
         // in the chunks searched, no later chunk can beat it.
@@ -311,6 +344,11 @@ impl RandomFall {
                         return;
                     }
                     let (o, big_o) = ([e.disc.x, e.disc.y], e.disc.r + r);
+                    if let Some([nx, ny, len, t]) = plane {
+                        if nx * (o[0] - c[0]) + ny * (o[1] - c[1]) + big_o * len < t {
+                            return;
+                        }
+                    }
                     // Cheap screen: an entry clearly beyond the best so far cannot win.
                     let Some(w) = circle::entry_direction(c, big, o, big_o, turn) else {
                         return;
@@ -330,7 +368,11 @@ impl RandomFall {
                         };
                         if wins {
                             best = d;
-                            bound = if d == 0.0 { 0.0 } else { ps };
+                            (bound, plane) = if d == 0.0 {
+                                (0.0, chord_to(start, 0.0))
+                            } else {
+                                (ps, chord_to(w, ps))
+                            };
                             hit = Some(Some(e));
                         }
                     }
@@ -377,7 +419,7 @@ impl RandomFall {
     ) -> Result<Motion, Rest> {
         let touching = &mut self.touching;
         touching.clear();
-        touching.extend([on, k]);
+        touching.extend([(on, None), (k, None)]);
         let m = r + self.margin;
         self.grid
             .for_each_in_rect([q[0] - m, q[0] + m], [q[1] - m, q[1] + m], |e| {
@@ -388,28 +430,35 @@ impl RandomFall {
                 if !(d2 < (big * (1.0 + 2e-9)).powi(2) && d2 > (big * (1.0 - 2e-9)).powi(2)) {
                     return;
                 }
-                let gap = dx.hypot(dy) - big;
-                if gap.abs() <= 1e-9 * big && !touching.iter().any(|t| same(t, &e)) {
-                    touching.push(e);
+                let d = dx.hypot(dy);
+                if (d - big).abs() <= 1e-9 * big {
+                    match touching.iter_mut().find(|t| same(&t.0, &e)) {
+                        Some(t) => t.1 = Some(d),
+                        None => touching.push((e, Some(d))),
+                    }
                 }
             });
-        touching[2..].sort_by_key(|e| e.id);
+        touching[2..].sort_by_key(|t| t.0.id);
         let touching = &self.touching;
+        self.contacts.clear();
+        self.contacts.extend(touching.iter().map(|&(e, d)| match d {
+            Some(d) => circle::contact_point_at(q, e.disc, d),
+            None => circle::contact_point(q, e.disc),
+        }));
+        let contacts = &self.contacts;
         let support = |e: &Entry| Some(Support::Disc(e.id));
-        for (i, a) in touching.iter().enumerate() {
-            for b in &touching[i + 1..] {
-                if circle::is_stable(q, a.disc, b.disc) {
+        for (i, ((a, _), ca)) in touching.iter().zip(contacts).enumerate() {
+            for ((b, _), cb) in touching[i + 1..].iter().zip(&contacts[i + 1..]) {
+                if circle::is_stable_on(q, *ca, *cb) {
                     return Err((q, [support(a), support(b)]));
                 }
             }
         }
-        let below = |s: &Entry| {
-            let cp = circle::contact_point(q, s.disc);
-            (cp[1] < q[1]).then(|| (cp[0] - q[0]).abs())
-        };
         let pivot = touching
             .iter()
-            .filter_map(|e| below(e).map(|d| (d, *e)))
+            .zip(contacts)
+            .filter(|(_, cp)| cp[1] < q[1])
+            .map(|((e, _), cp)| ((cp[0] - q[0]).abs(), *e))
             .min_by(|a, b| a.0.total_cmp(&b.0));
         let Some((_, pivot)) = pivot else {
             return Ok(Motion::Fall {
@@ -422,13 +471,20 @@ impl RandomFall {
         let pc = [pivot.disc.x, pivot.disc.y];
         let pbig = pivot.disc.r + r;
         let theta = (q[1] - pc[1]).atan2(q[0] - pc[0]);
-        let blocker = touching.iter().find(|o| {
+        // Cheap screen: an entry whose pseudo-angle is clearly away from the start's is no
+        // blocker.
+        let t_ps = diamond([(q[0] - pc[0]) / pbig, (q[1] - pc[1]) / pbig]);
+        let blocker = touching.iter().map(|t| &t.0).find(|o| {
+            let (oc, big_o) = ([o.disc.x, o.disc.y], o.disc.r + r);
             !same(o, &pivot)
-                && circle::entry_angle(pc, pbig, [o.disc.x, o.disc.y], o.disc.r + r, turn)
-                    .is_some_and(|a| {
-                        let d = circle::sweep(theta, a, turn);
-                        !(ANGLE_EPS..=TAU - ANGLE_EPS).contains(&d)
-                    })
+                && circle::entry_direction(pc, pbig, oc, big_o, turn).is_some_and(|w| {
+                    let p = (diamond(w) - t_ps).abs();
+                    p <= PSEUDO_TOL || p >= 4.0 - PSEUDO_TOL
+                })
+                && circle::entry_angle(pc, pbig, oc, big_o, turn).is_some_and(|a| {
+                    let d = circle::sweep(theta, a, turn);
+                    !(ANGLE_EPS..=TAU - ANGLE_EPS).contains(&d)
+                })
         });
         if let Some(o) = blocker {
             self.wedged += 1;
