@@ -380,22 +380,17 @@ impl Potential {
 
     fn place_on_pair(&mut self, r: f64) -> Option<Placement> {
         let b = self.bin_of(r);
-        // Free, stable sites popped so far whose reachability is not yet decided: a site is
-        // walked only once no entry left in the heap can hold a lower one.
-        let mut found: Vec<([f64; 2], u32)> = Vec::new();
+        // Free, stable sites popped so far whose reachability is not yet decided, lowest first
+        // (height, then wrapped x; exact ties in the order found), with their wrapped x: a site
+        // is walked only once no entry left in the heap can hold a lower one.
+        let mut found: Vec<([f64; 2], f64, u32)> = Vec::new();
         let mut best: Option<([f64; 2], u32)> = None;
         let mut retry: Vec<Entry2> = Vec::new();
         loop {
             let next = self.bins[b].heap.peek().map(|&Reverse(e)| e);
-            let lowest = (0..found.len()).min_by(|&i, &j| {
-                let (s, t) = (found[i].0, found[j].0);
-                s[1].total_cmp(&t[1])
-                    .then(self.wrap(s[0]).total_cmp(&self.wrap(t[0])))
-            });
-            if let Some(i) = lowest {
-                let (site, slot) = found[i];
+            if let Some(&(site, _, slot)) = found.first() {
                 if next.is_none_or(|t| t.key > key_bits(site[1])) {
-                    found.remove(i);
+                    found.remove(0);
                     if self.reachable(slot, site, r) {
                         best = Some((site, slot));
                         break;
@@ -413,7 +408,11 @@ impl Potential {
             }
             match self.test_pair(top.slot, r, b) {
                 Outcome::Site(site) => {
-                    found.push((site, top.slot));
+                    let x = self.wrap(site[0]);
+                    let at = found.partition_point(|&(s, sx, _)| {
+                        s[1] < site[1] || (s[1] == site[1] && sx <= x)
+                    });
+                    found.insert(at, (site, x, top.slot));
                     retry.push(top);
                 }
                 Outcome::Keep => retry.push(top),

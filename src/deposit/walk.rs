@@ -166,19 +166,19 @@ impl<'a> Walker<'a> {
         let r = self.r;
         let limit = 4 * self.grid.len() + 64;
         let x0 = match start {
-            Start::Circle { disc, theta, .. } => circle::at([disc.x, disc.y], disc.r + r, theta)[0],
+            Start::Circle { id, disc, theta } => {
+                let p = circle::at([disc.x, disc.y], disc.r + r, theta);
+                if theta.sin() > 0.0 {
+                    span[0] = span[0].min(p[0]);
+                    span[1] = span[1].max(p[0]);
+                    if self.free_up(p, Some((id, disc))) {
+                        return Reach::Outer;
+                    }
+                }
+                p[0]
+            }
             Start::Floor { x } => x,
         };
-        if let Start::Circle { id, disc, theta } = start {
-            if theta.sin() > 0.0 {
-                let p = circle::at([disc.x, disc.y], disc.r + r, theta);
-                span[0] = span[0].min(p[0]);
-                span[1] = span[1].max(p[0]);
-                if self.free_up(p, Some((id, disc))) {
-                    return Reach::Outer;
-                }
-            }
-        }
         let mut pos = start;
         for step in 0..limit {
             match pos {
