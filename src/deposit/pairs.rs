@@ -16,8 +16,8 @@ use smallvec::SmallVec;
 /// Relative margin by which excluded radius intervals are shrunk at each finite end.
 const MARGIN: f64 = 1e-9;
 
-/// A set of excluded radii: disjoint open intervals, sorted (the first two kept inline: most
-/// pairs have no more, and pairs come and go at every placement).
+/// A set of excluded radii: disjoint open intervals, sorted (the first two kept inline, so a
+/// pair with no more allocates nothing; pairs come and go at every placement).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Excluded(SmallVec<[(f64, f64); 2]>);
 
