@@ -238,6 +238,29 @@ pub struct RecordingConfig {
     /// Longest time recorded messages stay unflushed, ms, in `[10, 1000]`: after a SIGKILL
     /// the file is readable up to the last flush.
     pub flush_ms: u32,
+    /// zstd level of the chunks, in `[-10, 19]` other than 0 (negative: zstd's fast levels).
+    pub zstd_level: i32,
+    /// Threads compressing chunks beside the one writing the messages, in `[0, 8]`.
+    pub zstd_threads: u32,
+}
+
+/// The recorder's default zstd level (see `bench-stream record` in the README).
+pub const DEFAULT_ZSTD_LEVEL: i32 = -2;
+
+/// The recorder's default number of threads compressing chunks.
+pub const DEFAULT_ZSTD_THREADS: u32 = 2;
+
+/// Require a zstd level in `[-10, 19]` other than 0 and at most 8 compression threads; `prefix`
+/// goes before the setting names in the error (e.g. `recording.`).
+pub fn check_zstd(prefix: &str, level: i32, threads: u32) -> Result<(), ParamError> {
+    if !(-10..=19).contains(&level) || level == 0 {
+        return Err(ParamError::new(
+            format!("{prefix}zstd_level"),
+            level,
+            "an integer in [-10, 19] other than 0",
+        ));
+    }
+    check_int(&format!("{prefix}zstd_threads"), threads.into(), 0, 8)
 }
 
 impl Default for RecordingConfig {
@@ -248,6 +271,8 @@ impl Default for RecordingConfig {
             max_file_bytes: 0,
             max_file_seconds: 0,
             flush_ms: 1000,
+            zstd_level: DEFAULT_ZSTD_LEVEL,
+            zstd_threads: DEFAULT_ZSTD_THREADS,
         }
     }
 }
@@ -454,6 +479,7 @@ impl NodeConfig {
         check_zero_or("recording.max_file_bytes", r.max_file_bytes, 4096, 1 << 50)?;
         check_zero_or("recording.max_file_seconds", r.max_file_seconds, 1, 604_800)?;
         check_int("recording.flush_ms", r.flush_ms.into(), 10, 1000)?;
+        check_zstd("recording.", r.zstd_level, r.zstd_threads)?;
         Ok(())
     }
 }
@@ -548,6 +574,9 @@ mod tests {
                 "recording.max_file_seconds",
             ),
             ("[recording]\nflush_ms = 2000", "recording.flush_ms"),
+            ("[recording]\nzstd_level = 0", "recording.zstd_level"),
+            ("[recording]\nzstd_level = 20", "recording.zstd_level"),
+            ("[recording]\nzstd_threads = 9", "recording.zstd_threads"),
         ] {
             assert_eq!(param_err(text).name, key, "{text}");
         }

@@ -285,6 +285,7 @@ fn bad_settings_and_existing_files_are_refused() {
     for (level, threads, bad) in [
         (0, 0, "zstd_level = 0"),
         (20, 0, "zstd_level = 20"),
+        (-11, 0, "zstd_level = -11"),
         (1, 9, "zstd_threads = 9"),
     ] {
         let mut cfg = RecorderConfig::new(dir.path(), "z");

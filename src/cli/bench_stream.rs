@@ -179,11 +179,14 @@ pub struct RecordArgs {
     /// Directory for the temporary recordings (default: the system's temporary directory).
     #[arg(long)]
     pub dir: Option<PathBuf>,
-    /// zstd level of the `particles` and `scene` recordings, in [1, 19] (the node records
-    /// with the default).
-    #[arg(long, default_value_t = crate::record::DEFAULT_ZSTD_LEVEL)]
-    pub zstd_level: u32,
-    /// zstd worker threads of the `particles` and `scene` recordings, in [0, 8].
+    /// zstd level of the recordings, in [-10, 19] other than 0 (negative: zstd's fast levels).
+    #[arg(
+        long,
+        default_value_t = crate::record::DEFAULT_ZSTD_LEVEL,
+        allow_negative_numbers = true
+    )]
+    pub zstd_level: i32,
+    /// Threads compressing the recordings' chunks beside the writing thread, in [0, 8].
     #[arg(long, default_value_t = crate::record::DEFAULT_ZSTD_THREADS)]
     pub zstd_threads: u32,
 }
@@ -869,6 +872,8 @@ fn record_once(
         Channels::Node => {
             let config = RecordingConfig {
                 dir: dir.to_path_buf(),
+                zstd_level: a.zstd_level,
+                zstd_threads: a.zstd_threads,
                 ..RecordingConfig::default()
             };
             let sink = RecorderSink::create(&config, ns)?;

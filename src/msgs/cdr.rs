@@ -87,6 +87,11 @@ pub trait RosMessage: Sized {
     /// Like [`encode`](Self::encode), reusing `buf` (cleared first).
     fn encode_into(&self, buf: &mut Vec<u8>) {
         buf.clear();
+        self.append_encoded(buf);
+    }
+
+    /// Appends the full payload (encapsulation header, then the fields) to `buf`.
+    fn append_encoded(&self, buf: &mut Vec<u8>) {
         buf.extend_from_slice(&ENCAPSULATION_CDR_LE);
         self.write_cdr(&mut CdrWriter::new(buf));
     }
@@ -135,9 +140,12 @@ impl<'a> CdrWriter<'a> {
         Self { buf, origin }
     }
 
+    /// Pads with zeros to a multiple of `n` (a power of two) from the origin.
     fn align(&mut self, n: usize) {
-        let pad = (n - (self.buf.len() - self.origin) % n) % n;
-        self.buf.resize(self.buf.len() + pad, 0);
+        let pad = self.origin.wrapping_sub(self.buf.len()) & (n - 1);
+        if pad != 0 {
+            self.buf.resize(self.buf.len() + pad, 0);
+        }
     }
 
     write_num!(write_u8: u8, write_i8: i8, write_u16: u16, write_i16: i16, write_u32: u32,

@@ -9,9 +9,9 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use crate::config::RecordingConfig;
 use crate::msgs::foxglove_msgs::SceneUpdate;
-use crate::record::scene::{batch_scene, time_from_ns};
+use crate::record::scene::{batch_scene, batch_scene_size, time_from_ns};
 use crate::record::{RecordError, Recorder, RecorderConfig, TopicId};
-use crate::transport::{ros_name, Body, Inbound, Outbound, Sink, Topic, TransportError};
+use crate::transport::{ros_name, Batch, Body, Inbound, Outbound, Sink, Topic, TransportError};
 
 const NAME: &str = "recorder";
 
@@ -48,6 +48,8 @@ impl RecorderSink {
         let stem = format!("polypack_{secs}_{}", std::process::id());
         let mut rc = RecorderConfig::new(&config.dir, stem);
         rc.flush_interval = config.flush_interval();
+        rc.zstd_level = config.zstd_level;
+        rc.zstd_threads = config.zstd_threads;
         rc.max_file_bytes = Some(config.max_file_bytes).filter(|&b| b > 0);
         rc.max_file_duration = Some(config.max_file_seconds)
             .filter(|&s| s > 0)
@@ -97,9 +99,20 @@ impl RecorderSink {
             .write_cdr(open.topics[&topic], t, t, cdr)
             .map_err(|e| failed(topic, e))?;
         if let Some(Body::Batch(b)) = scene.map(Outbound::body) {
-            let update = batch_scene(&b.to_msg(), time_from_ns(t), SCENE_FRAME);
+            let (request_id, particles) = (b.request_id.to_owned(), b.particles.to_vec());
+            let (sequence, first_id) = (b.sequence, b.first_id);
+            let make = move || {
+                let batch = Batch {
+                    request_id: &request_id,
+                    sequence,
+                    first_id,
+                    particles: &particles,
+                };
+                batch_scene(&batch.to_msg(), time_from_ns(t), SCENE_FRAME)
+            };
+            let size = batch_scene_size(b.particles.len());
             open.recorder
-                .write(open.scene, t, &update)
+                .write_later(open.scene, t, size, make)
                 .map_err(|e| failed(topic, e))?;
         }
         Ok(())

@@ -10,22 +10,23 @@
 //! [`info`] summarises a file, complete or damaged.
 
 pub mod scene;
+mod writer;
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::{self, File};
-use std::io::{self, BufWriter, Seek, SeekFrom, Write};
+use std::io;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use mcap::read::{ChannelAccumulator, ChunkReader, LinearReader};
 use mcap::records::Record;
-use mcap::{McapError, Message, WriteOptions, Writer};
+use mcap::{McapError, Message};
 
+use crate::config::check_zstd;
 use crate::msgs::RosMessage;
 use crate::validate::ParamError;
+use writer::{McapWriter, WriterOptions};
 
 /// Why recording, reading or recovering failed.
 #[derive(Debug, thiserror::Error)]
@@ -77,19 +78,23 @@ pub struct RecorderConfig {
     pub max_file_bytes: Option<u64>,
     /// Start a new file after this long (> 0); `None`: no time limit.
     pub max_file_duration: Option<Duration>,
-    /// zstd level of the chunks, in [1, 19] (default [`DEFAULT_ZSTD_LEVEL`]); higher levels
-    /// compress the chunks a little more and cost much more time.
-    pub zstd_level: u32,
-    /// zstd worker threads per file, in [0, 8] (default [`DEFAULT_ZSTD_THREADS`]); 0
-    /// compresses in the thread that writes the messages.
+    /// zstd level of the chunks, in [-10, 19] other than 0 (default [`DEFAULT_ZSTD_LEVEL`]);
+    /// negative levels are zstd's fast levels. Higher levels make smaller files and cost more
+    /// time.
+    pub zstd_level: i32,
+    /// Threads compressing chunks while the writing thread fills the next ones, in [0, 8]
+    /// (default [`DEFAULT_ZSTD_THREADS`]); 0 compresses in the thread that writes the
+    /// messages.
     pub zstd_threads: u32,
 }
 
-/// The recorder's default zstd level (see `bench-stream record` in the README).
-pub const DEFAULT_ZSTD_LEVEL: u32 = 1;
+pub use crate::config::{DEFAULT_ZSTD_LEVEL, DEFAULT_ZSTD_THREADS};
 
-/// The recorder's default number of zstd worker threads.
-pub const DEFAULT_ZSTD_THREADS: u32 = 0;
+/// Uncompressed size at which a chunk is closed (and a quarter of `max_file_bytes` at most).
+const CHUNK_BYTES: usize = 1 << 20;
+
+/// The `library` string in each file's header.
+const LIBRARY: &str = concat!("polypack ", env!("CARGO_PKG_VERSION"));
 
 impl RecorderConfig {
     /// Files `dir/stem_NNNN.mcap`, flushed every second, no rotation.
@@ -125,20 +130,7 @@ impl RecorderConfig {
         if let Some(b) = self.max_file_bytes.filter(|&b| b < 4096) {
             return Err(ParamError::new("max_file_bytes", b, ">= 4096"));
         }
-        if !(1..=19).contains(&self.zstd_level) {
-            return Err(ParamError::new(
-                "zstd_level",
-                self.zstd_level,
-                "an integer in [1, 19]",
-            ));
-        }
-        if self.zstd_threads > 8 {
-            return Err(ParamError::new(
-                "zstd_threads",
-                self.zstd_threads,
-                "an integer in [0, 8]",
-            ));
-        }
+        check_zstd("", self.zstd_level, self.zstd_threads)?;
         if let Some(d) = self.max_file_duration.filter(|d| d.is_zero()) {
             return Err(ParamError::new(
                 "max_file_duration",
@@ -161,36 +153,8 @@ struct Topic {
     schema_text: String,
 }
 
-/// The file under a [`Writer`]: counts the bytes handed to the OS.
-struct CountingFile {
-    inner: BufWriter<File>,
-    pos: u64,
-    len: Arc<AtomicU64>,
-}
-
-impl Write for CountingFile {
-    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        let n = self.inner.write(buf)?;
-        self.pos += n as u64;
-        self.len.fetch_max(self.pos, Ordering::Relaxed);
-        Ok(n)
-    }
-
-    fn flush(&mut self) -> io::Result<()> {
-        self.inner.flush()
-    }
-}
-
-impl Seek for CountingFile {
-    fn seek(&mut self, to: SeekFrom) -> io::Result<u64> {
-        self.pos = self.inner.seek(to)?;
-        Ok(self.pos)
-    }
-}
-
 struct OpenFile {
-    writer: Writer<CountingFile>,
-    len: Arc<AtomicU64>,
+    writer: McapWriter,
     part: PathBuf,
     path: PathBuf,
     channels: Vec<u16>,
@@ -244,7 +208,8 @@ impl Recorder {
             schema_text: schema_text.to_string(),
         });
         let id = self.topics.len() - 1;
-        let ch = declare(&mut self.file.writer, &self.topics[id])?;
+        let ch =
+            declare(&mut self.file.writer, &self.topics[id]).map_err(io_err(&self.file.part))?;
         self.file.channels.push(ch);
         self.file.sequences.push(0);
         Ok(TopicId(id))
@@ -272,17 +237,41 @@ impl Recorder {
         publish_time_ns: u64,
         cdr: &[u8],
     ) -> Result<(), RecordError> {
+        let (channel, sequence) = self.next_message(topic)?;
+        let f = &mut self.file;
+        f.writer
+            .write(channel, sequence, log_time_ns, publish_time_ns, cdr)
+            .map_err(io_err(&f.part))?;
+        self.flush_if_due()
+    }
+
+    /// Records on `topic` the message that `make` builds, logged at `log_time_ns`; `make`
+    /// runs, and the message is encoded, when its chunk is compressed (on a compression thread
+    /// if there is one). `size` estimates the encoded size in bytes.
+    pub fn write_later<M: RosMessage>(
+        &mut self,
+        topic: TopicId,
+        log_time_ns: u64,
+        size: usize,
+        make: impl FnOnce() -> M + Send + 'static,
+    ) -> Result<(), RecordError> {
+        let (channel, sequence) = self.next_message(topic)?;
+        let f = &mut self.file;
+        let encode = Box::new(move |buf: &mut Vec<u8>| make().append_encoded(buf));
+        f.writer
+            .write_later(channel, sequence, log_time_ns, log_time_ns, size, encode)
+            .map_err(io_err(&f.part))?;
+        self.flush_if_due()
+    }
+
+    /// Rotates the file if due and returns the channel of `topic` and the sequence number of
+    /// its next message.
+    fn next_message(&mut self, topic: TopicId) -> Result<(u16, u32), RecordError> {
         self.rotate_if_due()?;
         let f = &mut self.file;
-        let header = mcap::records::MessageHeader {
-            channel_id: f.channels[topic.0],
-            sequence: f.sequences[topic.0],
-            log_time: log_time_ns,
-            publish_time: publish_time_ns,
-        };
-        f.sequences[topic.0] = f.sequences[topic.0].wrapping_add(1);
-        f.writer.write_to_known_channel(&header, cdr)?;
-        self.flush_if_due()
+        let sequence = f.sequences[topic.0];
+        f.sequences[topic.0] = sequence.wrapping_add(1);
+        Ok((f.channels[topic.0], sequence))
     }
 
     /// Writes out the open chunk if the flush interval has passed since the last flush. Call
@@ -290,7 +279,7 @@ impl Recorder {
     pub fn flush_if_due(&mut self) -> Result<(), RecordError> {
         let f = &mut self.file;
         if f.last_flush.elapsed() >= self.config.flush_interval {
-            f.writer.flush()?;
+            f.writer.flush().map_err(io_err(&f.part))?;
             f.last_flush = Instant::now();
         }
         Ok(())
@@ -299,7 +288,7 @@ impl Recorder {
     /// Writes out the open chunk now.
     pub fn flush(&mut self) -> Result<(), RecordError> {
         let f = &mut self.file;
-        f.writer.flush()?;
+        f.writer.flush().map_err(io_err(&f.part))?;
         f.last_flush = Instant::now();
         Ok(())
     }
@@ -321,7 +310,7 @@ impl Recorder {
         let by_size = self
             .config
             .max_file_bytes
-            .is_some_and(|max| f.len.load(Ordering::Relaxed) >= max);
+            .is_some_and(|max| f.writer.len_bound() >= max);
         let by_time = self
             .config
             .max_file_duration
@@ -352,34 +341,22 @@ fn open(config: &RecorderConfig, topics: &[Topic], index: u32) -> Result<OpenFil
         .create_new(true)
         .open(&part)
         .map_err(io_err(&part))?;
-    let len = Arc::new(AtomicU64::new(0));
-    let sink = CountingFile {
-        inner: BufWriter::new(file),
-        pos: 0,
-        len: Arc::clone(&len),
+    let options = WriterOptions {
+        zstd_level: config.zstd_level,
+        threads: config.zstd_threads,
+        chunk_bytes: config
+            .max_file_bytes
+            .map_or(CHUNK_BYTES, |m| (m / 4).min(CHUNK_BYTES as u64) as usize),
     };
-    let chunk = config
-        .max_file_bytes
-        .map_or(WriteOptions::DEFAULT_CHUNK_SIZE, |m| {
-            (m / 4).min(WriteOptions::DEFAULT_CHUNK_SIZE)
-        });
-    let mut writer = WriteOptions::new()
-        .profile("ros2")
-        .library(concat!("polypack ", env!("CARGO_PKG_VERSION")))
-        .compression(Some(mcap::Compression::Zstd))
-        .compression_level(config.zstd_level)
-        .compression_threads(config.zstd_threads)
-        .chunk_size(Some(chunk))
-        .create(sink)?;
+    let mut writer = McapWriter::create(file, "ros2", LIBRARY, options).map_err(io_err(&part))?;
     let mut channels = Vec::with_capacity(topics.len());
     for t in topics {
-        channels.push(declare(&mut writer, t)?);
+        channels.push(declare(&mut writer, t).map_err(io_err(&part))?);
     }
     tracing::debug!(file = %part.display(), "recording");
     let now = Instant::now();
     Ok(OpenFile {
         writer,
-        len,
         part,
         path,
         sequences: vec![0; channels.len()],
@@ -389,23 +366,14 @@ fn open(config: &RecorderConfig, topics: &[Topic], index: u32) -> Result<OpenFil
     })
 }
 
-fn declare(writer: &mut Writer<CountingFile>, t: &Topic) -> Result<u16, RecordError> {
+fn declare(writer: &mut McapWriter, t: &Topic) -> io::Result<u16> {
     let schema = writer.add_schema(&t.schema_name, "ros2msg", t.schema_text.as_bytes())?;
-    Ok(writer.add_channel(schema, &t.name, "cdr", &BTreeMap::new())?)
+    writer.add_channel(schema, &t.name, "cdr", &BTreeMap::new())
 }
 
 /// Finishes a file, syncs it and renames it to its final name.
-fn close(mut f: OpenFile) -> Result<PathBuf, RecordError> {
-    f.writer.finish()?;
-    let file = f
-        .writer
-        .into_inner()
-        .inner
-        .into_inner()
-        .map_err(|e| RecordError::Io {
-            path: f.part.clone(),
-            source: e.into_error(),
-        })?;
+fn close(f: OpenFile) -> Result<PathBuf, RecordError> {
+    let file = f.writer.finish().map_err(io_err(&f.part))?;
     file.sync_all().map_err(io_err(&f.part))?;
     fs::rename(&f.part, &f.path).map_err(io_err(&f.path))?;
     tracing::info!(file = %f.path.display(), "recording finished");
@@ -595,26 +563,56 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecordError> {
     };
     let tmp = tempfile::NamedTempFile::new_in(dir).map_err(io_err(dir))?;
     let file = tmp.reopen().map_err(io_err(tmp.path()))?;
-    let mut writer = WriteOptions::new()
-        .profile("ros2")
-        .library(concat!("polypack ", env!("CARGO_PKG_VERSION")))
-        .compression(Some(mcap::Compression::Zstd))
-        .create(BufWriter::new(file))?;
+    let options = WriterOptions {
+        zstd_level: DEFAULT_ZSTD_LEVEL,
+        threads: 0,
+        chunk_bytes: CHUNK_BYTES,
+    };
+    let mut writer =
+        McapWriter::create(file, "ros2", LIBRARY, options).map_err(io_err(tmp.path()))?;
+    let mut schemas: BTreeMap<u16, u16> = BTreeMap::new();
+    let mut channels: BTreeMap<u16, u16> = BTreeMap::new();
     let mut messages = 0;
     let damage = scan(input, &bytes, |m| {
-        writer.write(&m)?;
+        let w = io_err(tmp.path());
+        let channel = match channels.get(&m.channel.id) {
+            Some(&c) => c,
+            None => {
+                let schema = match &m.channel.schema {
+                    None => 0,
+                    Some(s) => match schemas.get(&s.id) {
+                        Some(&id) => id,
+                        None => {
+                            let id = writer
+                                .add_schema(&s.name, &s.encoding, &s.data)
+                                .map_err(io_err(tmp.path()))?;
+                            schemas.insert(s.id, id);
+                            id
+                        }
+                    },
+                };
+                let c = writer
+                    .add_channel(
+                        schema,
+                        &m.channel.topic,
+                        &m.channel.message_encoding,
+                        &m.channel.metadata,
+                    )
+                    .map_err(io_err(tmp.path()))?;
+                channels.insert(m.channel.id, c);
+                c
+            }
+        };
+        writer
+            .write(channel, m.sequence, m.log_time, m.publish_time, &m.data)
+            .map_err(w)?;
         messages += 1;
         Ok(())
     })?;
     let out = Recovered { messages, damage };
-    writer.finish()?;
     writer
-        .into_inner()
-        .into_inner()
-        .map_err(|e| RecordError::Io {
-            path: tmp.path().to_path_buf(),
-            source: e.into_error(),
-        })?
+        .finish()
+        .map_err(io_err(tmp.path()))?
         .sync_all()
         .map_err(io_err(tmp.path()))?;
     tmp.persist(output).map_err(|e| RecordError::Io {

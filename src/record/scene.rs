@@ -8,6 +8,7 @@ use crate::msgs::foxglove_msgs::{
 };
 use crate::msgs::geometry_msgs::{Point, Pose, Quaternion, Vector3};
 use crate::msgs::polypack_msgs::ParticleBatch;
+use crate::msgs::RosMessage;
 
 /// Height of a disc's cylinder along z, as a fraction of its diameter.
 pub const DISC_THICKNESS: f64 = 0.05;
@@ -28,6 +29,12 @@ pub fn time_from_ns(ns: u64) -> Time {
         sec: i32::try_from(ns / 1_000_000_000).unwrap_or(i32::MAX),
         nanosec: (ns % 1_000_000_000) as u32,
     }
+}
+
+/// About the CDR size in bytes of the scene update of a batch of `discs` discs (the
+/// cylinders plus a little for the entity's strings).
+pub fn batch_scene_size(discs: usize) -> usize {
+    discs * CylinderPrimitive::CDR_MIN_SIZE + 256
 }
 
 /// The scene update adding `batch` as entity `REQUEST/SEQUENCE` in frame `frame_id`, stamped

@@ -1,0 +1,855 @@
+//! The MCAP file format written by the recorder: header, schemas and channels in the data
+//! section, zstd chunks of messages each followed by its message indexes, data end, then a
+//! summary (schemas, channels, statistics, chunk indexes, summary offsets) and the footer, as
+//! the MCAP specification (format version 0) lays them out.
+//!
+//! Chunks are compressed on worker threads while the writing thread fills the next one, and
+//! written out in order; [`McapWriter::flush`] waits for every chunk handed over so far, so
+//! after it returns the file on disk is readable up to that point. A message's payload can
+//! also be handed over as a function that encodes it ([`McapWriter::write_later`]), which then
+//! runs on the worker that compresses its chunk.
+
+use std::collections::{BTreeMap, VecDeque};
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::sync::mpsc;
+use std::thread::JoinHandle;
+
+/// Opcodes of the records this writer emits.
+mod op {
+    pub const HEADER: u8 = 0x01;
+    pub const FOOTER: u8 = 0x02;
+    pub const SCHEMA: u8 = 0x03;
+    pub const CHANNEL: u8 = 0x04;
+    pub const MESSAGE: u8 = 0x05;
+    pub const CHUNK: u8 = 0x06;
+    pub const MESSAGE_INDEX: u8 = 0x07;
+    pub const CHUNK_INDEX: u8 = 0x08;
+    pub const STATISTICS: u8 = 0x0B;
+    pub const SUMMARY_OFFSET: u8 = 0x0E;
+    pub const DATA_END: u8 = 0x0F;
+}
+
+/// Bytes of a message record before its payload: opcode, length, channel, sequence, two times.
+const MESSAGE_HEAD: usize = 1 + 8 + 2 + 4 + 8 + 8;
+
+/// How an [`McapWriter`] compresses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WriterOptions {
+    /// zstd level of the chunks (negative: zstd's fast levels).
+    pub zstd_level: i32,
+    /// Threads compressing chunks beside the writing thread (0: compress in it).
+    pub threads: u32,
+    /// A chunk is closed once its uncompressed records reach this many bytes.
+    pub chunk_bytes: usize,
+}
+
+fn put_u16(b: &mut Vec<u8>, v: u16) {
+    b.extend_from_slice(&v.to_le_bytes());
+}
+
+fn put_u32(b: &mut Vec<u8>, v: u32) {
+    b.extend_from_slice(&v.to_le_bytes());
+}
+
+fn put_u64(b: &mut Vec<u8>, v: u64) {
+    b.extend_from_slice(&v.to_le_bytes());
+}
+
+fn put_len32(b: &mut Vec<u8>, len: usize) -> io::Result<()> {
+    let len = u32::try_from(len)
+        .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "MCAP field over 4 GiB"))?;
+    put_u32(b, len);
+    Ok(())
+}
+
+fn put_str(b: &mut Vec<u8>, s: &str) -> io::Result<()> {
+    put_len32(b, s.len())?;
+    b.extend_from_slice(s.as_bytes());
+    Ok(())
+}
+
+/// Appends record `opcode` whose content `body` writes.
+fn put_record(
+    b: &mut Vec<u8>,
+    opcode: u8,
+    body: impl FnOnce(&mut Vec<u8>) -> io::Result<()>,
+) -> io::Result<()> {
+    b.push(opcode);
+    let at = b.len();
+    put_u64(b, 0);
+    body(b)?;
+    let len = (b.len() - at - 8) as u64;
+    b[at..at + 8].copy_from_slice(&len.to_le_bytes());
+    Ok(())
+}
+
+/// Appends a message's payload to the buffer it is given.
+pub type Encode = Box<dyn FnOnce(&mut Vec<u8>) + Send>;
+
+/// Where a message's payload comes from.
+enum Payload {
+    /// These bytes of the chunk's `bytes`.
+    Bytes(std::ops::Range<usize>),
+    /// Encoded when the chunk is.
+    Later(Encode),
+}
+
+/// One message of a chunk being filled.
+struct Pending {
+    channel: u16,
+    sequence: u32,
+    log_time: u64,
+    publish_time: u64,
+    payload: Payload,
+}
+
+/// A chunk being filled: its messages (payloads given as bytes are copied into `bytes`), their
+/// time bounds and an estimate of the records' uncompressed size.
+#[derive(Default)]
+struct OpenChunk {
+    messages: Vec<Pending>,
+    bytes: Vec<u8>,
+    bounds: Option<(u64, u64)>,
+    size: usize,
+}
+
+/// A compressed chunk ready to be written: the chunk record's fields and its message index
+/// records (offsets relative to the chunk's uncompressed records).
+struct Encoded {
+    /// The chunk's payload buffer, emptied, for reuse.
+    bytes: Vec<u8>,
+    bounds: (u64, u64),
+    uncompressed: Vec<u8>,
+    crc: u32,
+    compressed: Vec<u8>,
+    /// Message index records, one per channel in id order, with each one's offset in it.
+    indexes: Vec<u8>,
+    index_offsets: Vec<(u16, u64)>,
+}
+
+/// Per channel, the (log time, offset in the chunk's records) of each of its messages.
+type MessageIndexes = BTreeMap<u16, Vec<(u64, u64)>>;
+
+/// Lays out the message records of `chunk` in `records` (cleared first) and returns, per
+/// channel, the (log time, offset) of each message, and the chunk's emptied payload buffer.
+fn lay_out(chunk: OpenChunk, records: &mut Vec<u8>) -> (MessageIndexes, Vec<u8>) {
+    records.clear();
+    records.reserve(chunk.size);
+    let mut index = MessageIndexes::new();
+    for m in chunk.messages {
+        let offset = records.len();
+        index
+            .entry(m.channel)
+            .or_default()
+            .push((m.log_time, offset as u64));
+        records.push(op::MESSAGE);
+        put_u64(records, 0);
+        put_u16(records, m.channel);
+        put_u32(records, m.sequence);
+        put_u64(records, m.log_time);
+        put_u64(records, m.publish_time);
+        match m.payload {
+            Payload::Bytes(r) => records.extend_from_slice(&chunk.bytes[r]),
+            Payload::Later(encode) => encode(records),
+        }
+        let len = (records.len() - offset - 9) as u64;
+        records[offset + 1..offset + 9].copy_from_slice(&len.to_le_bytes());
+    }
+    let mut bytes = chunk.bytes;
+    bytes.clear();
+    (index, bytes)
+}
+
+/// Lays out and compresses `chunk` with `zstd` (a context reused across chunks), reusing the
+/// buffers `records` and `compressed`.
+fn encode(
+    chunk: OpenChunk,
+    zstd: &mut zstd::bulk::Compressor<'static>,
+    (mut records, mut compressed): (Vec<u8>, Vec<u8>),
+) -> io::Result<Encoded> {
+    let bounds = chunk.bounds;
+    let (index, bytes) = lay_out(chunk, &mut records);
+    compressed.clear();
+    compressed.reserve(zstd::zstd_safe::compress_bound(records.len()));
+    zstd.compress_to_buffer(&records[..], &mut compressed)?;
+    let mut indexes = Vec::new();
+    let mut index_offsets = Vec::with_capacity(index.len());
+    for (channel, entries) in &index {
+        index_offsets.push((*channel, indexes.len() as u64));
+        put_record(&mut indexes, op::MESSAGE_INDEX, |b| {
+            put_u16(b, *channel);
+            put_len32(b, entries.len() * 16)?;
+            for &(t, off) in entries {
+                put_u64(b, t);
+                put_u64(b, off);
+            }
+            Ok(())
+        })?;
+    }
+    Ok(Encoded {
+        bytes,
+        bounds: bounds.unwrap_or_default(),
+        crc: crc32fast::hash(&records),
+        uncompressed: records,
+        compressed,
+        indexes,
+        index_offsets,
+    })
+}
+
+/// Work for a compression thread: a chunk, spare buffers, where to send the result.
+struct Job {
+    chunk: OpenChunk,
+    spare: (Vec<u8>, Vec<u8>),
+    done: mpsc::SyncSender<io::Result<Encoded>>,
+}
+
+/// Threads that compress chunks, each with its own zstd context; jobs go round robin.
+struct Pool {
+    jobs: Vec<mpsc::Sender<Job>>,
+    threads: Vec<JoinHandle<()>>,
+    next: usize,
+}
+
+impl Pool {
+    fn new(threads: u32, level: i32) -> io::Result<Self> {
+        let mut jobs = Vec::new();
+        let mut handles = Vec::new();
+        for i in 0..threads {
+            let (tx, rx) = mpsc::channel::<Job>();
+            let mut zstd = zstd::bulk::Compressor::new(level)?;
+            let handle = std::thread::Builder::new()
+                .name(format!("mcap-zstd-{i}"))
+                .spawn(move || {
+                    for job in rx {
+                        // The writer may have gone (dropped on an error); nothing to report.
+                        let _ = job.done.send(encode(job.chunk, &mut zstd, job.spare));
+                    }
+                })?;
+            jobs.push(tx);
+            handles.push(handle);
+        }
+        Ok(Self {
+            jobs,
+            threads: handles,
+            next: 0,
+        })
+    }
+}
+
+impl Drop for Pool {
+    fn drop(&mut self) {
+        self.jobs.clear();
+        for t in self.threads.drain(..) {
+            // A worker that panicked has already lost its chunk, which its receiver reported.
+            let _ = t.join();
+        }
+    }
+}
+
+/// The chunk index and statistics the summary needs about each chunk written.
+struct ChunkIndex {
+    bounds: (u64, u64),
+    start: u64,
+    length: u64,
+    index_offsets: Vec<(u16, u64)>,
+    index_length: u64,
+    compressed: u64,
+    uncompressed: u64,
+}
+
+/// The file under the writer: position and CRCs of everything written.
+struct Out {
+    file: BufWriter<File>,
+    pos: u64,
+    /// CRC of every byte from the start of the file.
+    data_crc: crc32fast::Hasher,
+    /// CRC of every byte from the start of the summary (started when it starts).
+    summary_crc: Option<crc32fast::Hasher>,
+}
+
+impl Out {
+    fn write(&mut self, bytes: &[u8]) -> io::Result<()> {
+        self.file.write_all(bytes)?;
+        self.pos += bytes.len() as u64;
+        match &mut self.summary_crc {
+            Some(h) => h.update(bytes),
+            None => self.data_crc.update(bytes),
+        }
+        Ok(())
+    }
+}
+
+/// Writes one MCAP file (see the [module](self) docs).
+pub struct McapWriter {
+    out: Out,
+    options: WriterOptions,
+    /// Schema records (id, record bytes), repeated in the summary.
+    schemas: Vec<(u16, Vec<u8>)>,
+    /// Channel records (id, record bytes), repeated in the summary.
+    channels: Vec<(u16, Vec<u8>)>,
+    chunk: OpenChunk,
+    /// Compression in this thread when there is no pool.
+    local: Option<zstd::bulk::Compressor<'static>>,
+    pool: Option<Pool>,
+    /// Chunks handed to the pool, oldest first, with their uncompressed sizes.
+    in_flight: VecDeque<(mpsc::Receiver<io::Result<Encoded>>, u64)>,
+    in_flight_bytes: u64,
+    /// Buffers of written chunks, reused: (records, compressed).
+    spare: Vec<(Vec<u8>, Vec<u8>)>,
+    /// Payload buffers of chunks laid out, reused.
+    spare_bytes: Vec<Vec<u8>>,
+    chunk_indexes: Vec<ChunkIndex>,
+    message_counts: BTreeMap<u16, u64>,
+    bounds: Option<(u64, u64)>,
+    scratch: Vec<u8>,
+}
+
+fn gone() -> io::Error {
+    io::Error::other("an MCAP compression thread stopped")
+}
+
+fn widen(bounds: Option<(u64, u64)>, t: (u64, u64)) -> Option<(u64, u64)> {
+    Some(bounds.map_or(t, |(a, b)| (a.min(t.0), b.max(t.1))))
+}
+
+impl McapWriter {
+    /// Starts an MCAP file in `file` (magic and header with `profile` and `library`).
+    pub fn create(
+        file: File,
+        profile: &str,
+        library: &str,
+        options: WriterOptions,
+    ) -> io::Result<Self> {
+        let (local, pool) = if options.threads == 0 {
+            (Some(zstd::bulk::Compressor::new(options.zstd_level)?), None)
+        } else {
+            (None, Some(Pool::new(options.threads, options.zstd_level)?))
+        };
+        let mut w = Self {
+            out: Out {
+                file: BufWriter::with_capacity(1 << 16, file),
+                pos: 0,
+                data_crc: crc32fast::Hasher::new(),
+                summary_crc: None,
+            },
+            options,
+            schemas: Vec::new(),
+            channels: Vec::new(),
+            chunk: OpenChunk::default(),
+            local,
+            pool,
+            in_flight: VecDeque::new(),
+            in_flight_bytes: 0,
+            spare: Vec::new(),
+            spare_bytes: Vec::new(),
+            chunk_indexes: Vec::new(),
+            message_counts: BTreeMap::new(),
+            bounds: None,
+            scratch: Vec::new(),
+        };
+        let mut b = mcap::MAGIC.to_vec();
+        put_record(&mut b, op::HEADER, |b| {
+            put_str(b, profile)?;
+            put_str(b, library)
+        })?;
+        w.out.write(&b)?;
+        Ok(w)
+    }
+
+    /// Bytes on disk plus the uncompressed size of the chunks not yet written: an upper bound
+    /// of the file's size once they are.
+    pub fn len_bound(&self) -> u64 {
+        self.out.pos + self.in_flight_bytes + self.chunk.size as u64
+    }
+
+    /// Declares a schema (`encoding` e.g. `ros2msg`) and returns its id (from 1).
+    pub fn add_schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> io::Result<u16> {
+        let id = u16::try_from(self.schemas.len() + 1)
+            .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "over 65535 schemas"))?;
+        let mut b = Vec::new();
+        put_record(&mut b, op::SCHEMA, |b| {
+            put_u16(b, id);
+            put_str(b, name)?;
+            put_str(b, encoding)?;
+            put_len32(b, data.len())?;
+            b.extend_from_slice(data);
+            Ok(())
+        })?;
+        self.out.write(&b)?;
+        self.schemas.push((id, b));
+        Ok(id)
+    }
+
+    /// Declares a channel on `topic` with schema `schema` (0: none) and returns its id (from 0).
+    pub fn add_channel(
+        &mut self,
+        schema: u16,
+        topic: &str,
+        message_encoding: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> io::Result<u16> {
+        let id = u16::try_from(self.channels.len())
+            .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "over 65536 channels"))?;
+        let mut b = Vec::new();
+        put_record(&mut b, op::CHANNEL, |b| {
+            put_u16(b, id);
+            put_u16(b, schema);
+            put_str(b, topic)?;
+            put_str(b, message_encoding)?;
+            let mut map = Vec::new();
+            for (k, v) in metadata {
+                put_str(&mut map, k)?;
+                put_str(&mut map, v)?;
+            }
+            put_len32(b, map.len())?;
+            b.extend_from_slice(&map);
+            Ok(())
+        })?;
+        self.out.write(&b)?;
+        self.channels.push((id, b));
+        Ok(id)
+    }
+
+    /// Adds a message with payload `data` to the open chunk, closing the chunk once it is
+    /// full.
+    pub fn write(
+        &mut self,
+        channel: u16,
+        sequence: u32,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> io::Result<()> {
+        let c = &mut self.chunk;
+        if c.bytes.capacity() == 0 {
+            c.bytes = self.spare_bytes.pop().unwrap_or_default();
+        }
+        let start = c.bytes.len();
+        c.bytes.extend_from_slice(data);
+        let payload = Payload::Bytes(start..c.bytes.len());
+        self.push(
+            channel,
+            sequence,
+            log_time,
+            publish_time,
+            data.len(),
+            payload,
+        )
+    }
+
+    /// Adds a message whose payload `encode` appends (about `size` bytes), run when the chunk
+    /// is compressed, on a worker if there are any.
+    pub fn write_later(
+        &mut self,
+        channel: u16,
+        sequence: u32,
+        log_time: u64,
+        publish_time: u64,
+        size: usize,
+        encode: Encode,
+    ) -> io::Result<()> {
+        let payload = Payload::Later(encode);
+        self.push(channel, sequence, log_time, publish_time, size, payload)
+    }
+
+    fn push(
+        &mut self,
+        channel: u16,
+        sequence: u32,
+        log_time: u64,
+        publish_time: u64,
+        size: usize,
+        payload: Payload,
+    ) -> io::Result<()> {
+        let c = &mut self.chunk;
+        c.messages.push(Pending {
+            channel,
+            sequence,
+            log_time,
+            publish_time,
+            payload,
+        });
+        c.size += MESSAGE_HEAD + size;
+        c.bounds = widen(c.bounds, (log_time, log_time));
+        *self.message_counts.entry(channel).or_default() += 1;
+        if c.size >= self.options.chunk_bytes {
+            self.close_chunk()?;
+        }
+        Ok(())
+    }
+
+    /// Hands the open chunk over for compression (or compresses it here without a pool) and
+    /// writes out every chunk already compressed, waiting when too many are in flight.
+    fn close_chunk(&mut self) -> io::Result<()> {
+        if self.chunk.bounds.is_none() {
+            return Ok(());
+        }
+        let chunk = std::mem::take(&mut self.chunk);
+        let spare = self.spare.pop().unwrap_or_default();
+        let Some(pool) = &mut self.pool else {
+            let zstd = self.local.as_mut().ok_or_else(gone)?;
+            let encoded = encode(chunk, zstd, spare)?;
+            return self.put_chunk(encoded);
+        };
+        let raw = chunk.size as u64;
+        let (done, result) = mpsc::sync_channel(1);
+        pool.jobs[pool.next]
+            .send(Job { chunk, spare, done })
+            .map_err(|_| gone())?;
+        pool.next = (pool.next + 1) % pool.jobs.len();
+        self.in_flight.push_back((result, raw));
+        self.in_flight_bytes += raw;
+        let most = 2 * pool.jobs.len();
+        while self.in_flight.len() > most {
+            self.put_oldest()?;
+        }
+        while let Some(ready) = self
+            .in_flight
+            .front()
+            .and_then(|(rx, _)| rx.try_recv().ok())
+        {
+            self.in_flight_bytes -= self.in_flight.pop_front().map_or(0, |(_, raw)| raw);
+            self.put_chunk(ready?)?;
+        }
+        Ok(())
+    }
+
+    /// Waits for the oldest chunk in flight and writes it.
+    fn put_oldest(&mut self) -> io::Result<()> {
+        let Some((rx, raw)) = self.in_flight.pop_front() else {
+            return Ok(());
+        };
+        self.in_flight_bytes -= raw;
+        let encoded = rx.recv().map_err(|_| gone())??;
+        self.put_chunk(encoded)
+    }
+
+    /// Writes a compressed chunk and its message indexes.
+    fn put_chunk(&mut self, e: Encoded) -> io::Result<()> {
+        let start = self.out.pos;
+        let b = &mut self.scratch;
+        b.clear();
+        b.push(op::CHUNK);
+        let content = 8 + 8 + 8 + 4 + 4 + 4 + 8 + e.compressed.len();
+        put_u64(b, content as u64);
+        put_u64(b, e.bounds.0);
+        put_u64(b, e.bounds.1);
+        put_u64(b, e.uncompressed.len() as u64);
+        put_u32(b, e.crc);
+        put_str(b, "zstd")?;
+        put_u64(b, e.compressed.len() as u64);
+        let head = std::mem::take(b);
+        self.out.write(&head)?;
+        self.scratch = head;
+        self.out.write(&e.compressed)?;
+        let length = self.out.pos - start;
+        let index_start = self.out.pos;
+        self.out.write(&e.indexes)?;
+        self.chunk_indexes.push(ChunkIndex {
+            bounds: e.bounds,
+            start,
+            length,
+            index_offsets: e
+                .index_offsets
+                .iter()
+                .map(|&(c, off)| (c, index_start + off))
+                .collect(),
+            index_length: e.indexes.len() as u64,
+            compressed: e.compressed.len() as u64,
+            uncompressed: e.uncompressed.len() as u64,
+        });
+        self.bounds = widen(self.bounds, e.bounds);
+        self.spare.push((e.uncompressed, e.compressed));
+        self.spare_bytes.push(e.bytes);
+        Ok(())
+    }
+
+    /// Closes the open chunk, writes every chunk handed over so far and hands the bytes to
+    /// the operating system.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.close_chunk()?;
+        while !self.in_flight.is_empty() {
+            self.put_oldest()?;
+        }
+        self.out.file.flush()
+    }
+
+    /// Writes the remaining chunks, the data end, the summary and the footer, and returns the
+    /// file (flushed to the operating system, not synced).
+    pub fn finish(mut self) -> io::Result<File> {
+        self.flush()?;
+        let mut b = Vec::new();
+        let data_crc = std::mem::take(&mut self.out.data_crc).finalize();
+        put_record(&mut b, op::DATA_END, |b| {
+            put_u32(b, data_crc);
+            Ok(())
+        })?;
+        self.out.write(&b)?;
+        let summary_start = self.out.pos;
+        self.out.summary_crc = Some(crc32fast::Hasher::new());
+        let mut groups = Vec::new();
+        for (opcode, records) in [(op::SCHEMA, &self.schemas), (op::CHANNEL, &self.channels)] {
+            if records.is_empty() {
+                continue;
+            }
+            let start = self.out.pos;
+            for (_, r) in records {
+                self.out.write(r)?;
+            }
+            groups.push((opcode, start, self.out.pos - start));
+        }
+        let start = self.out.pos;
+        b.clear();
+        self.statistics(&mut b)?;
+        self.out.write(&b)?;
+        groups.push((op::STATISTICS, start, self.out.pos - start));
+        if !self.chunk_indexes.is_empty() {
+            b.clear();
+            for c in &self.chunk_indexes {
+                put_chunk_index(&mut b, c)?;
+            }
+            let start = self.out.pos;
+            self.out.write(&b)?;
+            groups.push((op::CHUNK_INDEX, start, self.out.pos - start));
+        }
+        let summary_offset_start = self.out.pos;
+        b.clear();
+        for (opcode, start, length) in groups {
+            put_record(&mut b, op::SUMMARY_OFFSET, |b| {
+                b.push(opcode);
+                put_u64(b, start);
+                put_u64(b, length);
+                Ok(())
+            })?;
+        }
+        b.push(op::FOOTER);
+        put_u64(&mut b, 20);
+        put_u64(&mut b, summary_start);
+        put_u64(&mut b, summary_offset_start);
+        self.out.write(&b)?;
+        let crc = self.out.summary_crc.take().map_or(0, |h| h.finalize());
+        let mut tail = crc.to_le_bytes().to_vec();
+        tail.extend_from_slice(mcap::MAGIC);
+        self.out.write(&tail)?;
+        let McapWriter { out, .. } = self;
+        out.file
+            .into_inner()
+            .map_err(io::IntoInnerError::into_error)
+    }
+
+    /// The statistics record of the whole file.
+    fn statistics(&self, b: &mut Vec<u8>) -> io::Result<()> {
+        let (start, end) = self.bounds.unwrap_or_default();
+        put_record(b, op::STATISTICS, |b| {
+            put_u64(b, self.message_counts.values().sum());
+            put_u16(b, self.schemas.len() as u16);
+            put_u32(b, self.channels.len() as u32);
+            put_u32(b, 0);
+            put_u32(b, 0);
+            put_u32(b, self.chunk_indexes.len() as u32);
+            put_u64(b, start);
+            put_u64(b, end);
+            put_len32(b, self.message_counts.len() * 10)?;
+            for (&c, &n) in &self.message_counts {
+                put_u16(b, c);
+                put_u64(b, n);
+            }
+            Ok(())
+        })
+    }
+}
+
+/// Appends the chunk index record of `c`.
+fn put_chunk_index(b: &mut Vec<u8>, c: &ChunkIndex) -> io::Result<()> {
+    put_record(b, op::CHUNK_INDEX, |b| {
+        put_u64(b, c.bounds.0);
+        put_u64(b, c.bounds.1);
+        put_u64(b, c.start);
+        put_u64(b, c.length);
+        put_len32(b, c.index_offsets.len() * 10)?;
+        for &(channel, offset) in &c.index_offsets {
+            put_u16(b, channel);
+            put_u64(b, offset);
+        }
+        put_u64(b, c.index_length);
+        put_str(b, "zstd")?;
+        put_u64(b, c.compressed);
+        put_u64(b, c.uncompressed);
+        Ok(())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+
+    /// (channel, sequence, log time, payload) of the messages [`session`] writes.
+    type Expected = Vec<(u16, u32, u64, Vec<u8>)>;
+
+    fn payload(i: u32) -> Vec<u8> {
+        (0..(i * 37 % 300)).map(|k| (k * 7 + i) as u8).collect()
+    }
+
+    /// Writes 600 messages on three channels (one schemaless, one with metadata), every third
+    /// payload encoded later, flushing now and then, into a file of `threads` workers.
+    fn session(threads: u32, chunk_bytes: usize) -> (Vec<u8>, Expected) {
+        let file = tempfile::tempfile().unwrap();
+        let options = WriterOptions {
+            zstd_level: 1,
+            threads,
+            chunk_bytes,
+        };
+        let mut w = McapWriter::create(file, "ros2", "test", options).unwrap();
+        let s = w.add_schema("pkg/msg/A", "ros2msg", b"int32 a").unwrap();
+        let meta = BTreeMap::from([("k".to_string(), "v".to_string())]);
+        let ids = [
+            w.add_channel(s, "/a", "cdr", &BTreeMap::new()).unwrap(),
+            w.add_channel(s, "/b", "cdr", &meta).unwrap(),
+            w.add_channel(0, "/c", "raw", &BTreeMap::new()).unwrap(),
+        ];
+        let mut expected = Vec::new();
+        for i in 0..600u32 {
+            let c = ids[(i % 3) as usize];
+            let t = 1_000 + u64::from(i / 2);
+            let data = payload(i);
+            if i % 3 == 1 {
+                let d = data.clone();
+                let encode: Encode = Box::new(move |b| b.extend_from_slice(&d));
+                w.write_later(c, i, t, t + 1, data.len(), encode).unwrap();
+            } else {
+                w.write(c, i, t, t + 1, &data).unwrap();
+            }
+            if i % 97 == 0 {
+                w.flush().unwrap();
+            }
+            expected.push((c, i, t, data));
+        }
+        let mut file = w.finish().unwrap();
+        let mut bytes = Vec::new();
+        io::Seek::rewind(&mut file).unwrap();
+        io::Read::read_to_end(&mut file, &mut bytes).unwrap();
+        (bytes, expected)
+    }
+
+    /// Reads `bytes` with the sans-io reader checking every CRC; returns the records read.
+    fn validated_records(bytes: &[u8]) -> mcap::McapResult<usize> {
+        let mut r = LinearReader::new_with_options(
+            LinearReaderOptions::default()
+                .with_validate_chunk_crcs(true)
+                .with_validate_data_section_crc(true)
+                .with_validate_summary_section_crc(true),
+        );
+        let (mut at, mut records) = (0, 0);
+        while let Some(event) = r.next_event() {
+            match event? {
+                LinearReadEvent::ReadRequest(n) => {
+                    let n = n.min(bytes.len() - at);
+                    r.insert(n).copy_from_slice(&bytes[at..at + n]);
+                    r.notify_read(n);
+                    at += n;
+                }
+                LinearReadEvent::Record { .. } => records += 1,
+            }
+        }
+        Ok(records)
+    }
+
+    /// `bytes` with bit 0 of byte `at` flipped.
+    fn flipped(bytes: &[u8], at: usize) -> Vec<u8> {
+        let mut b = bytes.to_vec();
+        b[at] ^= 1;
+        b
+    }
+
+    #[test]
+    fn worker_threads_write_the_same_bytes() {
+        let (one, _) = session(0, 2_000);
+        for threads in [1, 3] {
+            assert!(session(threads, 2_000).0 == one, "{threads} threads");
+        }
+    }
+
+    #[test]
+    fn files_read_back_with_crcs_indexes_and_summary() {
+        let (bytes, expected) = session(2, 2_000);
+        assert!(validated_records(&bytes).unwrap() > 600);
+        // The CRCs are checked: of the data section (in the data end record, just before the
+        // summary), of the summary (last field of the footer) and of a chunk.
+        let footer = mcap::read::footer(&bytes).unwrap();
+        let data_crc = footer.summary_start as usize - 4;
+        let summary_crc = bytes.len() - 8 - 4;
+        let first_chunk = mcap::Summary::read(&bytes).unwrap().unwrap().chunk_indexes[0]
+            .compressed_data_offset()
+            .unwrap() as usize;
+        let chunk_crc = first_chunk - 8 - 4 - 4 - 4;
+        for at in [data_crc, summary_crc, chunk_crc] {
+            assert!(validated_records(&flipped(&bytes, at)).is_err(), "{at}");
+        }
+
+        let read: Expected = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| {
+                let m = m.unwrap();
+                (m.channel.id, m.sequence, m.log_time, m.data.into_owned())
+            })
+            .collect();
+        assert!(read == expected);
+
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let stats = summary.stats.clone().unwrap();
+        assert_eq!(stats.message_count, 600);
+        assert_eq!((stats.schema_count, stats.channel_count), (1, 3));
+        assert_eq!(stats.chunk_count as usize, summary.chunk_indexes.len());
+        assert!(summary.chunk_indexes.len() > 10);
+        assert_eq!(
+            (stats.message_start_time, stats.message_end_time),
+            (1_000, 1_299)
+        );
+        assert_eq!(stats.channel_message_counts.values().sum::<u64>(), 600);
+        assert_eq!(summary.channels[&1].metadata["k"], "v");
+        assert!(summary.channels[&2].schema.is_none());
+
+        let mut seen = Vec::new();
+        for chunk in &summary.chunk_indexes {
+            let in_chunk: Vec<_> = summary.stream_chunk(&bytes, chunk).unwrap().collect();
+            for (channel, entries) in summary.read_message_indexes(&bytes, chunk).unwrap() {
+                for e in entries {
+                    let m = summary.seek_message(&bytes, chunk, &e).unwrap();
+                    assert_eq!((m.channel.id, m.log_time), (channel.id, e.log_time));
+                    assert!(in_chunk
+                        .iter()
+                        .any(|c| c.as_ref().unwrap().sequence == m.sequence));
+                    assert!(chunk.message_start_time <= e.log_time);
+                    assert!(e.log_time <= chunk.message_end_time);
+                    seen.push(m.sequence);
+                }
+            }
+        }
+        seen.sort_unstable();
+        assert!(seen == (0..600).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_file_without_messages_is_valid() {
+        let file = tempfile::tempfile().unwrap();
+        let options = WriterOptions {
+            zstd_level: -1,
+            threads: 1,
+            chunk_bytes: 1 << 20,
+        };
+        let mut w = McapWriter::create(file, "ros2", "test", options).unwrap();
+        w.flush().unwrap();
+        let mut file = w.finish().unwrap();
+        let mut bytes = Vec::new();
+        io::Seek::rewind(&mut file).unwrap();
+        io::Read::read_to_end(&mut file, &mut bytes).unwrap();
+        // Magic, header, data end, statistics, one summary offset, footer, magic.
+        assert_eq!(validated_records(&bytes).unwrap(), 5);
+        let stats = mcap::Summary::read(&bytes).unwrap().unwrap().stats.unwrap();
+        assert_eq!((stats.message_count, stats.chunk_count), (0, 0));
+        assert_eq!(mcap::MessageStream::new(&bytes).unwrap().count(), 0);
+    }
+}
