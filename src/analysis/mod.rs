@@ -17,7 +17,8 @@
 //! - `P(θ)` is the fraction of window contacts per angle bin (it sums to 1).
 //! - g(r) and ρ(r) share bins (`radial_bin·⟨d⟩` up to `radial_max·⟨d⟩`) and references: discs
 //!   centred in `[y0 + R, y1 − R]` (R the outer radius), so that the whole shell is inside the
-//!   window. When there are more of them than `g_r_references` (resp. `rho_r_references`),
+//!   window (with R cut short, to a whole number of bins, when the window is too thin for the
+//!   shell around its most central disc). When there are more of them than `g_r_references` (resp. `rho_r_references`),
 //!   that many are taken evenly spaced in deposition order (deterministic): ρ(r) needs
 //!   about twenty lens areas per neighbour, so averaging it over every disc of a 10^6
 //!   packing would cost minutes for no visible gain.
@@ -81,6 +82,8 @@ pub struct DescribeParams {
     /// Radial bin width of g(r) and ρ(r) in units of ⟨d⟩ (> 0; default 1/20).
     pub radial_bin: f64,
     /// Outer radius of g(r) and ρ(r) in units of ⟨d⟩ (a whole number of bins; default 10).
+    /// In a window too thin for it, g(r) and ρ(r) stop at the last whole bin whose shell fits
+    /// around the most central disc (possibly none); the other descriptors are unaffected.
     pub radial_max: f64,
     /// Most reference discs averaged over for g(r) (≥ 1; default 100 000).
     pub g_r_references: usize,
@@ -311,32 +314,40 @@ pub fn describe(
         .sum::<f64>()
         / (weight * mean_d);
 
-    let bins = radial::RadialBins {
+    let requested = (params.radial_max / params.radial_bin).round() as usize;
+    let mut bins = radial::RadialBins {
         width: params.radial_bin * mean_d,
-        count: (params.radial_max / params.radial_bin).round() as usize,
+        count: requested,
     };
-    let reach = bins.max();
-    if y1 - y0 < 2.0 * reach {
-        return Err(ParamError::new(
-            "radial_max",
-            params.radial_max,
-            format!(
-                "at most (y1 − y0)/(2⟨d⟩) = {} for this window (⟨d⟩ = {mean_d})",
-                (y1 - y0) / (2.0 * mean_d)
-            ),
-        )
-        .into());
-    }
-    let eligible: Vec<u32> = members
+    // Every reference's shell must lie in the window: at most as many bins as fit between the
+    // most central disc and the nearer window edge.
+    let mid = 0.5 * (y0 + y1);
+    let central = members
         .iter()
-        .copied()
-        .filter(|&i| (y0 + reach..=y1 - reach).contains(&particles[i as usize].y))
-        .collect();
-    if eligible.is_empty() {
-        return Err(AnalysisError::Undefined {
-            quantity: "g_r",
-            reason: format!("no disc centre in [y0 + R, y1 − R] with R = {reach}"),
-        });
+        .map(|&i| (particles[i as usize].y - mid).abs())
+        .fold(f64::INFINITY, f64::min);
+    let fit = ((0.5 * (y1 - y0) - central) / bins.width + 1e-9)
+        .floor()
+        .max(0.0);
+    bins.count = bins.count.min(fit as usize);
+    let eligible = loop {
+        let reach = bins.max();
+        let eligible: Vec<u32> = members
+            .iter()
+            .copied()
+            .filter(|&i| (y0 + reach..=y1 - reach).contains(&particles[i as usize].y))
+            .collect();
+        if !eligible.is_empty() || bins.count == 0 {
+            break eligible;
+        }
+        bins.count -= 1;
+    };
+    if bins.count < requested {
+        tracing::warn!(
+            radial_max = params.radial_max,
+            cut_at = bins.count as f64 * params.radial_bin,
+            "g(r) and ρ(r) cut short: the window [{y0}, {y1}] is too thin for radial_max ⟨d⟩"
+        );
     }
     let density = n_members / (box_width * (y1 - y0));
     let r_max = particles

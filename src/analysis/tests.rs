@@ -225,9 +225,6 @@ fn errors_not_numbers() {
         describe(&[], 10.0, &p),
         Err(AnalysisError::EmptyWindow { .. })
     ));
-    // The window [2, 17.5] is thinner than the 2·10⟨d⟩ shell.
-    let e = describe(&square(10, 20), 10.0, &p).unwrap_err();
-    assert!(e.to_string().starts_with("invalid radial_max = 10"), "{e}");
     let mut bad = square(10, 40);
     bad[3].y = f64::NAN;
     let e = describe(&bad, 10.0, &p).unwrap_err();
@@ -242,4 +239,21 @@ fn errors_not_numbers() {
         ..p
     };
     assert!(describe(&square(10, 40), 10.0, &q).is_err());
+}
+
+/// Square lattice 10 × 20: the window [2, 17.5] is thinner than the 2·10⟨d⟩ shell; its most
+/// central discs (y = 9.5) leave room for R = 7.5 = 150 bins. The other descriptors are those
+/// of the lattice.
+#[test]
+fn thin_window_cuts_g_and_rho_short() {
+    let d = describe(&square(10, 20), 10.0, &DescribeParams::default()).unwrap();
+    assert_eq!(d.window, [2.0, 17.5]);
+    assert_eq!(d.g_r.r.len(), 150);
+    assert_eq!((d.g_r.g.len(), d.rho_r.rho.len()), (150, 150));
+    assert!((d.g_r.r[149] - 7.475).abs() < 1e-12);
+    assert!(d.g_r.g[..19].iter().all(|&g| g == 0.0));
+    assert!(d.g_r.g[19..21].iter().any(|&g| g > 1.0));
+    assert!((d.coordination - 4.0).abs() < 1e-12);
+    assert!((d.psi4 - 1.0).abs() < 1e-12);
+    assert!((d.solid_fraction - PI / 4.0).abs() < 1e-12);
 }
