@@ -26,7 +26,7 @@ use mcap::{McapError, Message};
 use crate::config::check_zstd;
 use crate::msgs::RosMessage;
 use crate::validate::ParamError;
-use writer::{McapWriter, WriterOptions};
+use writer::{Header, McapWriter, WriterOptions};
 
 /// Why recording, reading or recovering failed.
 #[derive(Debug, thiserror::Error)]
@@ -237,11 +237,9 @@ impl Recorder {
         publish_time_ns: u64,
         cdr: &[u8],
     ) -> Result<(), RecordError> {
-        let (channel, sequence) = self.next_message(topic)?;
+        let header = self.next_message(topic, log_time_ns, publish_time_ns)?;
         let f = &mut self.file;
-        f.writer
-            .write(channel, sequence, log_time_ns, publish_time_ns, cdr)
-            .map_err(io_err(&f.part))?;
+        f.writer.write(header, cdr).map_err(io_err(&f.part))?;
         self.flush_if_due()
     }
 
@@ -255,23 +253,32 @@ impl Recorder {
         size: usize,
         make: impl FnOnce() -> M + Send + 'static,
     ) -> Result<(), RecordError> {
-        let (channel, sequence) = self.next_message(topic)?;
+        let header = self.next_message(topic, log_time_ns, log_time_ns)?;
         let f = &mut self.file;
         let encode = Box::new(move |buf: &mut Vec<u8>| make().append_encoded(buf));
         f.writer
-            .write_later(channel, sequence, log_time_ns, log_time_ns, size, encode)
+            .write_later(header, size, encode)
             .map_err(io_err(&f.part))?;
         self.flush_if_due()
     }
 
-    /// Rotates the file if due and returns the channel of `topic` and the sequence number of
-    /// its next message.
-    fn next_message(&mut self, topic: TopicId) -> Result<(u16, u32), RecordError> {
+    /// Rotates the file if due and returns the header of the next message on `topic`.
+    fn next_message(
+        &mut self,
+        topic: TopicId,
+        log_time: u64,
+        publish_time: u64,
+    ) -> Result<Header, RecordError> {
         self.rotate_if_due()?;
         let f = &mut self.file;
         let sequence = f.sequences[topic.0];
         f.sequences[topic.0] = sequence.wrapping_add(1);
-        Ok((f.channels[topic.0], sequence))
+        Ok(Header {
+            channel: f.channels[topic.0],
+            sequence,
+            log_time,
+            publish_time,
+        })
     }
 
     /// Writes out the open chunk if the flush interval has passed since the last flush. Call
@@ -545,6 +552,49 @@ pub struct Recovered {
     pub damage: Option<String>,
 }
 
+/// Copies messages into another file, declaring each schema and channel on first use.
+struct Rewrite {
+    writer: McapWriter,
+    /// Schema ids: input file's → output file's.
+    schemas: BTreeMap<u16, u16>,
+    /// Channel ids: input file's → output file's.
+    channels: BTreeMap<u16, u16>,
+}
+
+impl Rewrite {
+    fn message(&mut self, m: &Message<'_>) -> io::Result<()> {
+        let channel = match self.channels.get(&m.channel.id) {
+            Some(&c) => c,
+            None => {
+                let schema = match &m.channel.schema {
+                    None => 0,
+                    Some(s) => match self.schemas.get(&s.id) {
+                        Some(&id) => id,
+                        None => {
+                            let id = self.writer.add_schema(&s.name, &s.encoding, &s.data)?;
+                            self.schemas.insert(s.id, id);
+                            id
+                        }
+                    },
+                };
+                let c = &m.channel;
+                let id =
+                    self.writer
+                        .add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)?;
+                self.channels.insert(c.id, id);
+                id
+            }
+        };
+        let header = Header {
+            channel,
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        };
+        self.writer.write(header, &m.data)
+    }
+}
+
 /// Rewrites `input` (e.g. the `.part` file of a killed recording, or a truncated copy) into
 /// a valid MCAP file `output`: every message up to the first damage (a truncated or corrupt
 /// record or chunk), in order, with its channel and schema. `output` is written to a
@@ -568,49 +618,20 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecordError> {
         threads: 0,
         chunk_bytes: CHUNK_BYTES,
     };
-    let mut writer =
-        McapWriter::create(file, "ros2", LIBRARY, options).map_err(io_err(tmp.path()))?;
-    let mut schemas: BTreeMap<u16, u16> = BTreeMap::new();
-    let mut channels: BTreeMap<u16, u16> = BTreeMap::new();
+    let writer = McapWriter::create(file, "ros2", LIBRARY, options).map_err(io_err(tmp.path()))?;
+    let mut copy = Rewrite {
+        writer,
+        schemas: BTreeMap::new(),
+        channels: BTreeMap::new(),
+    };
     let mut messages = 0;
     let damage = scan(input, &bytes, |m| {
-        let w = io_err(tmp.path());
-        let channel = match channels.get(&m.channel.id) {
-            Some(&c) => c,
-            None => {
-                let schema = match &m.channel.schema {
-                    None => 0,
-                    Some(s) => match schemas.get(&s.id) {
-                        Some(&id) => id,
-                        None => {
-                            let id = writer
-                                .add_schema(&s.name, &s.encoding, &s.data)
-                                .map_err(io_err(tmp.path()))?;
-                            schemas.insert(s.id, id);
-                            id
-                        }
-                    },
-                };
-                let c = writer
-                    .add_channel(
-                        schema,
-                        &m.channel.topic,
-                        &m.channel.message_encoding,
-                        &m.channel.metadata,
-                    )
-                    .map_err(io_err(tmp.path()))?;
-                channels.insert(m.channel.id, c);
-                c
-            }
-        };
-        writer
-            .write(channel, m.sequence, m.log_time, m.publish_time, &m.data)
-            .map_err(w)?;
+        copy.message(&m).map_err(io_err(tmp.path()))?;
         messages += 1;
         Ok(())
     })?;
     let out = Recovered { messages, damage };
-    writer
+    copy.writer
         .finish()
         .map_err(io_err(tmp.path()))?
         .sync_all()

@@ -95,12 +95,22 @@ enum Payload {
     Later(Encode),
 }
 
+/// The fields of a message record before its payload.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Header {
+    /// The channel (from [`McapWriter::add_channel`]).
+    pub channel: u16,
+    /// Sequence number of the message on its channel.
+    pub sequence: u32,
+    /// When it was logged, ns since the Unix epoch.
+    pub log_time: u64,
+    /// When it was published, ns since the Unix epoch.
+    pub publish_time: u64,
+}
+
 /// One message of a chunk being filled.
 struct Pending {
-    channel: u16,
-    sequence: u32,
-    log_time: u64,
-    publish_time: u64,
+    header: Header,
     payload: Payload,
 }
 
@@ -137,19 +147,19 @@ fn lay_out(chunk: OpenChunk, records: &mut Vec<u8>) -> (MessageIndexes, Vec<u8>)
     records.clear();
     records.reserve(chunk.size);
     let mut index = MessageIndexes::new();
-    for m in chunk.messages {
+    for Pending { header: h, payload } in chunk.messages {
         let offset = records.len();
         index
-            .entry(m.channel)
+            .entry(h.channel)
             .or_default()
-            .push((m.log_time, offset as u64));
+            .push((h.log_time, offset as u64));
         records.push(op::MESSAGE);
         put_u64(records, 0);
-        put_u16(records, m.channel);
-        put_u32(records, m.sequence);
-        put_u64(records, m.log_time);
-        put_u64(records, m.publish_time);
-        match m.payload {
+        put_u16(records, h.channel);
+        put_u32(records, h.sequence);
+        put_u64(records, h.log_time);
+        put_u64(records, h.publish_time);
+        match payload {
             Payload::Bytes(r) => records.extend_from_slice(&chunk.bytes[r]),
             Payload::Later(encode) => encode(records),
         }
@@ -285,10 +295,10 @@ impl Out {
 pub struct McapWriter {
     out: Out,
     options: WriterOptions,
-    /// Schema records (id, record bytes), repeated in the summary.
-    schemas: Vec<(u16, Vec<u8>)>,
-    /// Channel records (id, record bytes), repeated in the summary.
-    channels: Vec<(u16, Vec<u8>)>,
+    /// Schema records, repeated in the summary.
+    schemas: Vec<Vec<u8>>,
+    /// Channel records, repeated in the summary.
+    channels: Vec<Vec<u8>>,
     chunk: OpenChunk,
     /// Compression in this thread when there is no pool.
     local: Option<zstd::bulk::Compressor<'static>>,
@@ -368,8 +378,7 @@ impl McapWriter {
     pub fn add_schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> io::Result<u16> {
         let id = u16::try_from(self.schemas.len() + 1)
             .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "over 65535 schemas"))?;
-        let mut b = Vec::new();
-        put_record(&mut b, op::SCHEMA, |b| {
+        let record = self.declare(op::SCHEMA, |b| {
             put_u16(b, id);
             put_str(b, name)?;
             put_str(b, encoding)?;
@@ -377,8 +386,7 @@ impl McapWriter {
             b.extend_from_slice(data);
             Ok(())
         })?;
-        self.out.write(&b)?;
-        self.schemas.push((id, b));
+        self.schemas.push(record);
         Ok(id)
     }
 
@@ -392,8 +400,7 @@ impl McapWriter {
     ) -> io::Result<u16> {
         let id = u16::try_from(self.channels.len())
             .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "over 65536 channels"))?;
-        let mut b = Vec::new();
-        put_record(&mut b, op::CHANNEL, |b| {
+        let record = self.declare(op::CHANNEL, |b| {
             put_u16(b, id);
             put_u16(b, schema);
             put_str(b, topic)?;
@@ -407,21 +414,25 @@ impl McapWriter {
             b.extend_from_slice(&map);
             Ok(())
         })?;
-        self.out.write(&b)?;
-        self.channels.push((id, b));
+        self.channels.push(record);
         Ok(id)
+    }
+
+    /// Writes the schema or channel record that `body` fills and returns it (for the summary).
+    fn declare(
+        &mut self,
+        opcode: u8,
+        body: impl FnOnce(&mut Vec<u8>) -> io::Result<()>,
+    ) -> io::Result<Vec<u8>> {
+        let mut b = Vec::new();
+        put_record(&mut b, opcode, body)?;
+        self.out.write(&b)?;
+        Ok(b)
     }
 
     /// Adds a message with payload `data` to the open chunk, closing the chunk once it is
     /// full.
-    pub fn write(
-        &mut self,
-        channel: u16,
-        sequence: u32,
-        log_time: u64,
-        publish_time: u64,
-        data: &[u8],
-    ) -> io::Result<()> {
+    pub fn write(&mut self, header: Header, data: &[u8]) -> io::Result<()> {
         let c = &mut self.chunk;
         if c.bytes.capacity() == 0 {
             c.bytes = self.spare_bytes.pop().unwrap_or_default();
@@ -429,51 +440,21 @@ impl McapWriter {
         let start = c.bytes.len();
         c.bytes.extend_from_slice(data);
         let payload = Payload::Bytes(start..c.bytes.len());
-        self.push(
-            channel,
-            sequence,
-            log_time,
-            publish_time,
-            data.len(),
-            payload,
-        )
+        self.push(header, data.len(), payload)
     }
 
     /// Adds a message whose payload `encode` appends (about `size` bytes), run when the chunk
     /// is compressed, on a worker if there are any.
-    pub fn write_later(
-        &mut self,
-        channel: u16,
-        sequence: u32,
-        log_time: u64,
-        publish_time: u64,
-        size: usize,
-        encode: Encode,
-    ) -> io::Result<()> {
-        let payload = Payload::Later(encode);
-        self.push(channel, sequence, log_time, publish_time, size, payload)
+    pub fn write_later(&mut self, header: Header, size: usize, encode: Encode) -> io::Result<()> {
+        self.push(header, size, Payload::Later(encode))
     }
 
-    fn push(
-        &mut self,
-        channel: u16,
-        sequence: u32,
-        log_time: u64,
-        publish_time: u64,
-        size: usize,
-        payload: Payload,
-    ) -> io::Result<()> {
+    fn push(&mut self, header: Header, size: usize, payload: Payload) -> io::Result<()> {
         let c = &mut self.chunk;
-        c.messages.push(Pending {
-            channel,
-            sequence,
-            log_time,
-            publish_time,
-            payload,
-        });
+        c.messages.push(Pending { header, payload });
         c.size += MESSAGE_HEAD + size;
-        c.bounds = widen(c.bounds, (log_time, log_time));
-        *self.message_counts.entry(channel).or_default() += 1;
+        c.bounds = widen(c.bounds, (header.log_time, header.log_time));
+        *self.message_counts.entry(header.channel).or_default() += 1;
         if c.size >= self.options.chunk_bytes {
             self.close_chunk()?;
         }
@@ -595,7 +576,7 @@ impl McapWriter {
                 continue;
             }
             let start = self.out.pos;
-            for (_, r) in records {
+            for r in records {
                 self.out.write(r)?;
             }
             groups.push((opcode, start, self.out.pos - start));
@@ -715,12 +696,18 @@ mod tests {
             let c = ids[(i % 3) as usize];
             let t = 1_000 + u64::from(i / 2);
             let data = payload(i);
+            let header = Header {
+                channel: c,
+                sequence: i,
+                log_time: t,
+                publish_time: t + 1,
+            };
             if i % 3 == 1 {
                 let d = data.clone();
                 let encode: Encode = Box::new(move |b| b.extend_from_slice(&d));
-                w.write_later(c, i, t, t + 1, data.len(), encode).unwrap();
+                w.write_later(header, data.len(), encode).unwrap();
             } else {
-                w.write(c, i, t, t + 1, &data).unwrap();
+                w.write(header, &data).unwrap();
             }
             if i % 97 == 0 {
                 w.flush().unwrap();
