@@ -291,7 +291,9 @@ impl Out {
     }
 }
 
-/// Writes one MCAP file (see the [module](self) docs).
+/// Writes one MCAP file (see the [module](self) docs). Dropped without [`finish`](Self::finish)
+/// (an error path), the file holds what the last [`flush`](Self::flush) wrote out, as after a
+/// kill.
 pub struct McapWriter {
     out: Out,
     options: WriterOptions,
