@@ -292,7 +292,8 @@ impl Out {
 }
 
 /// Writes one MCAP file (see the [module](self) docs). Dropped without [`finish`](Self::finish)
-/// (an error path), the file holds what the last [`flush`](Self::flush) wrote out, as after a
+/// (an error path), the file holds the chunks written out so far (at least up to the last
+/// [`flush`](Self::flush)), as after a
 /// kill.
 pub struct McapWriter {
     out: Out,
