@@ -293,8 +293,7 @@ impl Out {
 
 /// Writes one MCAP file (see the [module](self) docs). Dropped without [`finish`](Self::finish)
 /// (an error path), the file holds the chunks written out so far (at least up to the last
-/// [`flush`](Self::flush)), as after a
-/// kill.
+/// [`flush`](Self::flush)), as after a kill.
 pub struct McapWriter {
     out: Out,
     options: WriterOptions,
