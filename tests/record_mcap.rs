@@ -2,7 +2,7 @@
 //! truncation and recovery, rotation, the Foxglove scene.
 #![cfg(feature = "mcap")]
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use mcap::records::Record;
@@ -229,20 +229,26 @@ fn corrupt_chunk_stops_recovery_at_the_damage() {
     assert_eq!(first_bad, None, "{} kept, {:?}", got.len(), r.damage);
 }
 
-#[test]
-fn rotation_by_size_and_duration_gives_valid_files() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut cfg = RecorderConfig::new(dir.path(), "big");
-    cfg.max_file_bytes = Some(8192);
+/// Records `payloads` on one topic into files `stem_NNNN.mcap` of at most about `limit` bytes.
+fn record_sized(dir: &Path, stem: &str, limit: u64, payloads: &[ParticleBatch]) -> Vec<PathBuf> {
+    let mut cfg = RecorderConfig::new(dir, stem);
+    cfg.max_file_bytes = Some(limit);
+    assert!(cfg.zstd_threads > 0);
     let mut rec = Recorder::create(cfg).unwrap();
     let t = rec
         .add_topic_for::<ParticleBatch>("/polypack/particles")
         .unwrap();
-    let payloads: Vec<_> = (0..200).map(|s| batch(s, 10)).collect();
     for (s, b) in payloads.iter().enumerate() {
         rec.write(t, s as u64, b).unwrap();
     }
-    let files = rec.finish().unwrap();
+    rec.finish().unwrap()
+}
+
+#[test]
+fn rotation_by_size_and_duration_gives_valid_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let payloads: Vec<_> = (0..200).map(|s| batch(s, 10)).collect();
+    let files = record_sized(dir.path(), "big", 8192, &payloads);
     assert!(files.len() >= 3, "{} files", files.len());
     let mut all = Vec::new();
     for f in &files {
@@ -329,4 +335,53 @@ fn scene_shows_each_disc_as_a_flat_cylinder() {
     }
     assert_eq!(SceneUpdate::decode(&s.encode()), Ok(s.clone()));
     assert_eq!(time_from_ns(u64::MAX).sec, i32::MAX);
+}
+
+/// Size rotation with the default compression threads: every file but the last ends near the
+/// limit (within a chunk), and every message is kept in order.
+#[test]
+fn size_rotation_ends_files_near_the_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let limit = 4 << 20;
+    let payloads: Vec<_> = (0..800).map(|s| batch(s, 1000)).collect();
+    let files = record_sized(dir.path(), "sized", limit, &payloads);
+    let sizes: Vec<u64> = files
+        .iter()
+        .map(|f| std::fs::metadata(f).unwrap().len())
+        .collect();
+    assert!(sizes.len() >= 3, "{sizes:?}");
+    for &size in &sizes[..sizes.len() - 1] {
+        assert!(
+            size > limit - (1 << 19) && size < limit + (1 << 20),
+            "{sizes:?}"
+        );
+    }
+    let all: Vec<_> = files
+        .iter()
+        .flat_map(|f| read_messages(f).into_iter().map(|(_, d)| d))
+        .collect();
+    assert!(all == payloads.iter().map(RosMessage::encode).collect::<Vec<_>>());
+}
+
+/// A limit below the size of the declarations still gives files of at least one message (no
+/// empty file).
+#[test]
+fn tiny_size_limit_gives_one_message_per_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut cfg = RecorderConfig::new(dir.path(), "tiny");
+    cfg.max_file_bytes = Some(4096);
+    let mut rec = Recorder::create(cfg).unwrap();
+    for name in ["particles", "status", "scene"] {
+        rec.add_topic(&format!("/polypack/{name}"), "pkg/msg/T", &"x".repeat(2000))
+            .unwrap();
+    }
+    let t = rec.add_topic_for::<RunStatus>("/polypack/run").unwrap();
+    for s in 0..5 {
+        rec.write(t, s, &RunStatus::default()).unwrap();
+    }
+    let files = rec.finish().unwrap();
+    assert_eq!(files.len(), 5);
+    for f in &files {
+        assert_eq!(info(f).unwrap().messages, 1);
+    }
 }

@@ -17,11 +17,11 @@
 //! - `P(θ)` is the fraction of window contacts per angle bin (it sums to 1).
 //! - g(r) and ρ(r) share bins (`radial_bin·⟨d⟩` up to `radial_max·⟨d⟩`) and references: discs
 //!   centred in `[y0 + R, y1 − R]` (R the outer radius), so that the whole shell is inside the
-//!   window (with R cut short, to a whole number of bins, when the window is too thin for the
-//!   shell around its most central disc). When there are more of them than `g_r_references` (resp. `rho_r_references`),
-//!   that many are taken evenly spaced in deposition order (deterministic): ρ(r) needs
-//!   about twenty lens areas per neighbour, so averaging it over every disc of a 10^6
-//!   packing would cost minutes for no visible gain.
+//!   window (with R cut short, to a whole number of bins — possibly none — when the window is
+//!   too thin for the shell around its most central disc). When there are more of them than
+//!   `g_r_references` (resp. `rho_r_references`), that many are taken evenly spaced in
+//!   deposition order (deterministic): ρ(r) needs about twenty lens areas per neighbour, so
+//!   averaging it over every disc of a 10^6 packing would cost minutes for no visible gain.
 
 pub mod cells;
 pub mod contacts;
@@ -356,10 +356,14 @@ pub fn describe(
         .fold(0.0, f64::max);
     let g_refs = evenly(&eligible, params.g_r_references);
     let rho_refs = evenly(&eligible, params.rho_r_references);
-    let (g, rho) = rayon::join(
-        || radial::pair_correlation(particles, bx, &cells, &g_refs, bins, density),
-        || radial::radial_solid_fraction(particles, bx, &cells, &rho_refs, bins, r_max),
-    );
+    let (g, rho) = if bins.count == 0 {
+        (Vec::new(), Vec::new())
+    } else {
+        rayon::join(
+            || radial::pair_correlation(particles, bx, &cells, &g_refs, bins, density),
+            || radial::radial_solid_fraction(particles, bx, &cells, &rho_refs, bins, r_max),
+        )
+    };
     tracing::debug!(
         n_particles = particles.len(),
         n_window = members.len(),

@@ -19,7 +19,7 @@ use std::f64::consts::PI;
 pub struct RadialBins {
     /// Bin width Δ (length).
     pub width: f64,
-    /// Number of bins K (≥ 1).
+    /// Number of bins K (the radial functions need K ≥ 1).
     pub count: usize,
 }
 

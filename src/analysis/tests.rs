@@ -257,3 +257,14 @@ fn thin_window_cuts_g_and_rho_short() {
     assert!((d.psi4 - 1.0).abs() < 1e-12);
     assert!((d.solid_fraction - PI / 4.0).abs() < 1e-12);
 }
+
+/// Square lattice 10 × 5: the window [2, 2.5] holds one row (y = 2.5) on its top edge, so no
+/// shell fits: g(r) and ρ(r) are empty, the rest is defined.
+#[test]
+fn window_without_room_for_a_shell_gives_empty_curves() {
+    let d = describe(&square(10, 5), 10.0, &DescribeParams::default()).unwrap();
+    assert_eq!(d.window, [2.0, 2.5]);
+    assert!(d.g_r.r.is_empty() && d.g_r.g.is_empty());
+    assert!(d.rho_r.r.is_empty() && d.rho_r.rho.is_empty());
+    assert!((d.coordination - 4.0).abs() < 1e-12);
+}

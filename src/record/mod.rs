@@ -73,8 +73,11 @@ pub struct RecorderConfig {
     /// Longest time an unflushed chunk stays in memory, > 0 (default 1 s).
     pub flush_interval: Duration,
     /// Start a new file once this many bytes are on disk (≥ 4096); `None`: no size limit.
-    /// Checked after each chunk, so a file may exceed it by about a chunk (at most 1 MiB and
-    /// at most a quarter of the limit, before compression).
+    /// Checked before each message, counting the messages not yet written out at the
+    /// compression ratio seen so far, so a file ends within about a chunk of the limit (chunks
+    /// are at most 1 MiB and a quarter of the limit, before compression). A file holds at
+    /// least one message, so with limits below the size of the declarations (≈ 10 kB for the
+    /// node's topics) every file holds one.
     pub max_file_bytes: Option<u64>,
     /// Start a new file after this long (> 0); `None`: no time limit.
     pub max_file_duration: Option<Duration>,
@@ -171,6 +174,8 @@ pub struct Recorder {
     next_index: u32,
     done: Vec<PathBuf>,
     buf: Vec<u8>,
+    /// Uncompressed bytes of the chunks of the finished files, and their bytes on disk.
+    written: (u64, u64),
 }
 
 impl Recorder {
@@ -186,6 +191,7 @@ impl Recorder {
             next_index: 1,
             done: Vec::new(),
             buf: Vec::new(),
+            written: (0, 0),
         })
     }
 
@@ -308,25 +314,51 @@ impl Recorder {
     /// Finishes the open file and returns every file of the session, oldest first.
     pub fn finish(self) -> Result<Vec<PathBuf>, RecordError> {
         let mut done = self.done;
-        done.push(close(self.file)?);
+        done.push(close(self.file)?.0);
         Ok(done)
     }
 
+    /// Bytes on disk per uncompressed byte of the chunks written in this session, if any.
+    fn ratio(&self) -> Option<f64> {
+        let (raw, packed) = self.file.writer.written();
+        let (raw, packed) = (raw + self.written.0, packed + self.written.1);
+        (raw > 0).then(|| packed as f64 / raw as f64)
+    }
+
+    /// Whether the open file has reached `max_file_bytes`, counting the messages not yet
+    /// written out at the session's compression ratio (learnt, the first time, by writing
+    /// them out).
+    fn full(&mut self) -> Result<bool, RecordError> {
+        let Some(max) = self.config.max_file_bytes else {
+            return Ok(false);
+        };
+        let ratio = match self.ratio() {
+            Some(r) => r,
+            None if self.file.writer.len_estimate(1.0) >= max => {
+                self.flush()?;
+                self.ratio().unwrap_or(1.0)
+            }
+            None => return Ok(false),
+        };
+        Ok(self.file.writer.len_estimate(ratio) >= max)
+    }
+
     fn rotate_if_due(&mut self) -> Result<(), RecordError> {
-        let f = &self.file;
-        let by_size = self
-            .config
-            .max_file_bytes
-            .is_some_and(|max| f.writer.len_bound() >= max);
+        // A file holds at least one message, however small the limits.
+        if !self.file.sequences.iter().any(|&n| n > 0) {
+            return Ok(());
+        }
         let by_time = self
             .config
             .max_file_duration
-            .is_some_and(|max| f.opened.elapsed() >= max);
-        if by_size || by_time {
+            .is_some_and(|max| self.file.opened.elapsed() >= max);
+        if by_time || self.full()? {
             let next = open(&self.config, &self.topics, self.next_index)?;
             self.next_index += 1;
             let old = std::mem::replace(&mut self.file, next);
-            self.done.push(close(old)?);
+            let (path, (raw, packed)) = close(old)?;
+            self.written = (self.written.0 + raw, self.written.1 + packed);
+            self.done.push(path);
         }
         Ok(())
     }
@@ -379,12 +411,15 @@ fn declare(writer: &mut McapWriter, t: &Topic) -> io::Result<u16> {
 }
 
 /// Finishes a file, syncs it and renames it to its final name.
-fn close(f: OpenFile) -> Result<PathBuf, RecordError> {
+/// Also returns the uncompressed bytes of its chunks and their bytes on disk.
+fn close(mut f: OpenFile) -> Result<(PathBuf, (u64, u64)), RecordError> {
+    f.writer.flush().map_err(io_err(&f.part))?;
+    let written = f.writer.written();
     let file = f.writer.finish().map_err(io_err(&f.part))?;
     file.sync_all().map_err(io_err(&f.part))?;
     fs::rename(&f.part, &f.path).map_err(io_err(&f.path))?;
     tracing::info!(file = %f.path.display(), "recording finished");
-    Ok(f.path)
+    Ok((f.path, written))
 }
 
 /// One topic of a recording.

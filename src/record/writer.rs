@@ -12,6 +12,7 @@
 use std::collections::{BTreeMap, VecDeque};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
+use std::panic::{self, AssertUnwindSafe};
 use std::sync::mpsc;
 use std::thread::JoinHandle;
 
@@ -171,6 +172,16 @@ fn lay_out(chunk: OpenChunk, records: &mut Vec<u8>) -> (MessageIndexes, Vec<u8>)
     (index, bytes)
 }
 
+/// [`encode`], with a panic of a deferred payload's function turned into an error.
+fn encode_caught(
+    chunk: OpenChunk,
+    zstd: &mut zstd::bulk::Compressor<'static>,
+    spare: (Vec<u8>, Vec<u8>),
+) -> io::Result<Encoded> {
+    panic::catch_unwind(AssertUnwindSafe(|| encode(chunk, zstd, spare)))
+        .unwrap_or_else(|_| Err(io::Error::other("encoding a message payload panicked")))
+}
+
 /// Lays out and compresses `chunk` with `zstd` (a context reused across chunks), reusing the
 /// buffers `records` and `compressed`.
 fn encode(
@@ -234,7 +245,9 @@ impl Pool {
                 .spawn(move || {
                     for job in rx {
                         // The writer may have gone (dropped on an error); nothing to report.
-                        let _ = job.done.send(encode(job.chunk, &mut zstd, job.spare));
+                        let _ = job
+                            .done
+                            .send(encode_caught(job.chunk, &mut zstd, job.spare));
                     }
                 })?;
             jobs.push(tx);
@@ -252,7 +265,7 @@ impl Drop for Pool {
     fn drop(&mut self) {
         self.jobs.clear();
         for t in self.threads.drain(..) {
-            // A worker that panicked has already lost its chunk, which its receiver reported.
+            // Workers catch panics (see `encode_caught`); one that still died has nothing left.
             let _ = t.join();
         }
     }
@@ -313,9 +326,14 @@ pub struct McapWriter {
     /// Payload buffers of chunks laid out, reused.
     spare_bytes: Vec<Vec<u8>>,
     chunk_indexes: Vec<ChunkIndex>,
+    /// Uncompressed bytes of the chunks written, and their bytes on disk.
+    written: (u64, u64),
     message_counts: BTreeMap<u16, u64>,
     bounds: Option<(u64, u64)>,
     scratch: Vec<u8>,
+    /// The first error (or panic) of any call; every later call returns it again, so a file
+    /// that lost data is never finished as if complete.
+    failed: Option<(io::ErrorKind, String)>,
 }
 
 fn gone() -> io::Error {
@@ -357,9 +375,11 @@ impl McapWriter {
             spare: Vec::new(),
             spare_bytes: Vec::new(),
             chunk_indexes: Vec::new(),
+            written: (0, 0),
             message_counts: BTreeMap::new(),
             bounds: None,
             scratch: Vec::new(),
+            failed: None,
         };
         let mut b = mcap::MAGIC.to_vec();
         put_record(&mut b, op::HEADER, |b| {
@@ -370,26 +390,52 @@ impl McapWriter {
         Ok(w)
     }
 
-    /// Bytes on disk plus the uncompressed size of the chunks not yet written: an upper bound
-    /// of the file's size once they are.
-    pub fn len_bound(&self) -> u64 {
-        self.out.pos + self.in_flight_bytes + self.chunk.size as u64
+    /// Bytes on disk plus the messages not yet written out (chunks being compressed and the
+    /// open one) at `ratio` bytes on disk per uncompressed byte: about the file's size once
+    /// they are written.
+    pub fn len_estimate(&self, ratio: f64) -> u64 {
+        let pending = (self.in_flight_bytes + self.chunk.size as u64) as f64;
+        self.out.pos + (pending * ratio) as u64
+    }
+
+    /// Uncompressed bytes of the chunks written so far, and the bytes they took on disk
+    /// (chunk and message index records).
+    pub fn written(&self) -> (u64, u64) {
+        self.written
+    }
+
+    /// Runs `op` unless an earlier call failed; keeps its error (or panic) for every later call.
+    fn guarded<T>(&mut self, op: impl FnOnce(&mut Self) -> io::Result<T>) -> io::Result<T> {
+        if let Some((kind, what)) = &self.failed {
+            return Err(io::Error::new(
+                *kind,
+                format!("the MCAP file failed earlier: {what}"),
+            ));
+        }
+        let r = panic::catch_unwind(AssertUnwindSafe(|| op(self)))
+            .unwrap_or_else(|_| Err(io::Error::other("writing the MCAP file panicked")));
+        if let Err(e) = &r {
+            self.failed = Some((e.kind(), e.to_string()));
+        }
+        r
     }
 
     /// Declares a schema (`encoding` e.g. `ros2msg`) and returns its id (from 1).
     pub fn add_schema(&mut self, name: &str, encoding: &str, data: &[u8]) -> io::Result<u16> {
-        let id = u16::try_from(self.schemas.len() + 1)
-            .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "over 65535 schemas"))?;
-        let record = self.declare(op::SCHEMA, |b| {
-            put_u16(b, id);
-            put_str(b, name)?;
-            put_str(b, encoding)?;
-            put_len32(b, data.len())?;
-            b.extend_from_slice(data);
-            Ok(())
-        })?;
-        self.schemas.push(record);
-        Ok(id)
+        self.guarded(|w| {
+            let id = u16::try_from(w.schemas.len() + 1)
+                .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "over 65535 schemas"))?;
+            let record = w.declare(op::SCHEMA, |b| {
+                put_u16(b, id);
+                put_str(b, name)?;
+                put_str(b, encoding)?;
+                put_len32(b, data.len())?;
+                b.extend_from_slice(data);
+                Ok(())
+            })?;
+            w.schemas.push(record);
+            Ok(id)
+        })
     }
 
     /// Declares a channel on `topic` with schema `schema` (0: none) and returns its id (from 0).
@@ -400,24 +446,26 @@ impl McapWriter {
         message_encoding: &str,
         metadata: &BTreeMap<String, String>,
     ) -> io::Result<u16> {
-        let id = u16::try_from(self.channels.len())
-            .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "over 65536 channels"))?;
-        let record = self.declare(op::CHANNEL, |b| {
-            put_u16(b, id);
-            put_u16(b, schema);
-            put_str(b, topic)?;
-            put_str(b, message_encoding)?;
-            let mut map = Vec::new();
-            for (k, v) in metadata {
-                put_str(&mut map, k)?;
-                put_str(&mut map, v)?;
-            }
-            put_len32(b, map.len())?;
-            b.extend_from_slice(&map);
-            Ok(())
-        })?;
-        self.channels.push(record);
-        Ok(id)
+        self.guarded(|w| {
+            let id = u16::try_from(w.channels.len())
+                .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "over 65536 channels"))?;
+            let record = w.declare(op::CHANNEL, |b| {
+                put_u16(b, id);
+                put_u16(b, schema);
+                put_str(b, topic)?;
+                put_str(b, message_encoding)?;
+                let mut map = Vec::new();
+                for (k, v) in metadata {
+                    put_str(&mut map, k)?;
+                    put_str(&mut map, v)?;
+                }
+                put_len32(b, map.len())?;
+                b.extend_from_slice(&map);
+                Ok(())
+            })?;
+            w.channels.push(record);
+            Ok(id)
+        })
     }
 
     /// Writes the schema or channel record that `body` fills and returns it (for the summary).
@@ -435,20 +483,22 @@ impl McapWriter {
     /// Adds a message with payload `data` to the open chunk, closing the chunk once it is
     /// full.
     pub fn write(&mut self, header: Header, data: &[u8]) -> io::Result<()> {
-        let c = &mut self.chunk;
-        if c.bytes.capacity() == 0 {
-            c.bytes = self.spare_bytes.pop().unwrap_or_default();
-        }
-        let start = c.bytes.len();
-        c.bytes.extend_from_slice(data);
-        let payload = Payload::Bytes(start..c.bytes.len());
-        self.push(header, data.len(), payload)
+        self.guarded(|w| {
+            let c = &mut w.chunk;
+            if c.bytes.capacity() == 0 {
+                c.bytes = w.spare_bytes.pop().unwrap_or_default();
+            }
+            let start = c.bytes.len();
+            c.bytes.extend_from_slice(data);
+            let payload = Payload::Bytes(start..c.bytes.len());
+            w.push(header, data.len(), payload)
+        })
     }
 
     /// Adds a message whose payload `encode` appends (about `size` bytes), run when the chunk
     /// is compressed, on a worker if there are any.
     pub fn write_later(&mut self, header: Header, size: usize, encode: Encode) -> io::Result<()> {
-        self.push(header, size, Payload::Later(encode))
+        self.guarded(|w| w.push(header, size, Payload::Later(encode)))
     }
 
     fn push(&mut self, header: Header, size: usize, payload: Payload) -> io::Result<()> {
@@ -473,15 +523,16 @@ impl McapWriter {
         let spare = self.spare.pop().unwrap_or_default();
         let Some(pool) = &mut self.pool else {
             let zstd = self.local.as_mut().ok_or_else(gone)?;
-            let encoded = encode(chunk, zstd, spare)?;
+            let encoded = encode_caught(chunk, zstd, spare)?;
             return self.put_chunk(encoded);
         };
         let raw = chunk.size as u64;
         let (done, result) = mpsc::sync_channel(1);
-        pool.jobs[pool.next]
+        let worker = pool.next;
+        pool.next = (pool.next + 1) % pool.jobs.len();
+        pool.jobs[worker]
             .send(Job { chunk, spare, done })
             .map_err(|_| gone())?;
-        pool.next = (pool.next + 1) % pool.jobs.len();
         self.in_flight.push_back((result, raw));
         self.in_flight_bytes += raw;
         let most = 2 * pool.jobs.len();
@@ -544,6 +595,8 @@ impl McapWriter {
             uncompressed: e.uncompressed.len() as u64,
         });
         self.bounds = widen(self.bounds, e.bounds);
+        self.written.0 += e.uncompressed.len() as u64;
+        self.written.1 += self.out.pos - start;
         self.spare.push((e.uncompressed, e.compressed));
         self.spare_bytes.push(e.bytes);
         Ok(())
@@ -552,6 +605,10 @@ impl McapWriter {
     /// Closes the open chunk, writes every chunk handed over so far and hands the bytes to
     /// the operating system.
     pub fn flush(&mut self) -> io::Result<()> {
+        self.guarded(Self::write_out)
+    }
+
+    fn write_out(&mut self) -> io::Result<()> {
         self.close_chunk()?;
         while !self.in_flight.is_empty() {
             self.put_oldest()?;
@@ -560,9 +617,18 @@ impl McapWriter {
     }
 
     /// Writes the remaining chunks, the data end, the summary and the footer, and returns the
-    /// file (flushed to the operating system, not synced).
+    /// file (flushed to the operating system, not synced). Fails if any earlier call failed.
     pub fn finish(mut self) -> io::Result<File> {
-        self.flush()?;
+        self.guarded(Self::write_summary)?;
+        let McapWriter { out, .. } = self;
+        out.file
+            .into_inner()
+            .map_err(io::IntoInnerError::into_error)
+    }
+
+    /// Everything after the last message: see [`Self::finish`].
+    fn write_summary(&mut self) -> io::Result<()> {
+        self.write_out()?;
         let mut b = Vec::new();
         let data_crc = std::mem::take(&mut self.out.data_crc).finalize();
         put_record(&mut b, op::DATA_END, |b| {
@@ -616,10 +682,7 @@ impl McapWriter {
         let mut tail = crc.to_le_bytes().to_vec();
         tail.extend_from_slice(mcap::MAGIC);
         self.out.write(&tail)?;
-        let McapWriter { out, .. } = self;
-        out.file
-            .into_inner()
-            .map_err(io::IntoInnerError::into_error)
+        self.out.file.flush()
     }
 
     /// The statistics record of the whole file.
@@ -819,6 +882,38 @@ mod tests {
         }
         seen.sort_unstable();
         assert!(seen == (0..600).collect::<Vec<_>>());
+    }
+
+    /// A payload function that panics (on a worker or in the writing thread) fails the call
+    /// that meets it and every later one, `finish` included: the file is never completed.
+    #[test]
+    fn a_failed_payload_fails_the_file_for_good() {
+        for threads in [0, 2] {
+            let options = WriterOptions {
+                zstd_level: 1,
+                threads,
+                chunk_bytes: 1000,
+            };
+            let file = tempfile::tempfile().unwrap();
+            let mut w = McapWriter::create(file, "ros2", "test", options).unwrap();
+            let c = w.add_channel(0, "/c", "raw", &BTreeMap::new()).unwrap();
+            let header = Header {
+                channel: c,
+                sequence: 0,
+                log_time: 1,
+                publish_time: 1,
+            };
+            w.write(header, &[1; 10]).unwrap();
+            let bad: Encode = Box::new(|_| panic!("bad payload"));
+            // The chunk is full after this message: without threads it is encoded at once.
+            let first = w.write_later(header, 2000, bad);
+            let e = first.err().or_else(|| w.flush().err()).unwrap();
+            assert!(e.to_string().contains("panicked"), "{threads}: {e}");
+            assert!(w.write(header, &[2; 10]).is_err(), "{threads}");
+            assert!(w.flush().is_err(), "{threads}");
+            let e = w.finish().unwrap_err();
+            assert!(e.to_string().contains("failed earlier"), "{threads}: {e}");
+        }
     }
 
     #[test]
