@@ -265,8 +265,9 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
-        /// The exact minimum lies below H sampled on a fine grid, and within the grid's
-        /// resolution of the sampled minimum (plus the refined value at its abscissa).
+        /// The exact minimum lies below H sampled on a fine grid and just outside every cap's
+        /// ends (where a gap in the cover narrower than the grid step shows the floor), and
+        /// within the grid's resolution of the sampled minimum.
         #[test]
         fn exact_minimum_matches_sampling(
             width in 2.0f64..8.0,
@@ -276,8 +277,14 @@ mod tests {
             let ps: Vec<Particle> = raw.iter().map(|&(u, y, d)| disc(u * width, y + 0.5 * d, d)).collect();
             let exact = min_surface_height(&ps, bx);
             let n = 20_000;
+            let ends = ps.iter().flat_map(|p| {
+                let r = 0.5 * p.diameter + 1e-9;
+                [p.x - r, p.x + r]
+            });
             let sampled = (0..n)
-                .map(|k| surface_height(&ps, bx, width * k as f64 / n as f64))
+                .map(|k| width * k as f64 / n as f64)
+                .chain(ends)
+                .map(|x| surface_height(&ps, bx, x.rem_euclid(width)))
                 .fold(f64::INFINITY, f64::min);
             prop_assert!(exact <= sampled + 1e-12, "exact {} sampled {}", exact, sampled);
             // Near a cap's end H has unbounded slope: a grid step δ hides at most sqrt(2 r δ).
