@@ -11,7 +11,7 @@ use crate::config::RecordingConfig;
 use crate::msgs::foxglove_msgs::SceneUpdate;
 use crate::record::scene::{batch_scene, batch_scene_size, time_from_ns};
 use crate::record::{RecordError, Recorder, RecorderConfig, TopicId};
-use crate::transport::{ros_name, Batch, Body, Inbound, Outbound, Sink, Topic, TransportError};
+use crate::transport::{ros_name, Body, Inbound, Outbound, Sink, Topic, TransportError};
 
 const NAME: &str = "recorder";
 
@@ -99,18 +99,9 @@ impl RecorderSink {
             .write_cdr(open.topics[&topic], t, t, cdr)
             .map_err(|e| failed(topic, e))?;
         if let Some(Body::Batch(b)) = scene.map(Outbound::body) {
-            let (request_id, particles) = (b.request_id.to_owned(), b.particles.to_vec());
-            let (sequence, first_id) = (b.sequence, b.first_id);
-            let make = move || {
-                let batch = Batch {
-                    request_id: &request_id,
-                    sequence,
-                    first_id,
-                    particles: &particles,
-                };
-                batch_scene(&batch.to_msg(), time_from_ns(t), SCENE_FRAME)
-            };
-            let size = batch_scene_size(b.particles.len());
+            let batch = b.to_msg();
+            let size = batch_scene_size(batch.particles.len());
+            let make = move || batch_scene(&batch, time_from_ns(t), SCENE_FRAME);
             open.recorder
                 .write_later(open.scene, t, size, make)
                 .map_err(|e| failed(topic, e))?;

@@ -320,7 +320,6 @@ pub struct McapWriter {
     pool: Option<Pool>,
     /// Chunks handed to the pool, oldest first, with their uncompressed sizes.
     in_flight: VecDeque<(mpsc::Receiver<io::Result<Encoded>>, u64)>,
-    in_flight_bytes: u64,
     /// Buffers of written chunks, reused: (records, compressed).
     spare: Vec<(Vec<u8>, Vec<u8>)>,
     /// Payload buffers of chunks laid out, reused.
@@ -329,7 +328,6 @@ pub struct McapWriter {
     /// Uncompressed bytes of the chunks written, and their bytes on disk.
     written: (u64, u64),
     message_counts: BTreeMap<u16, u64>,
-    bounds: Option<(u64, u64)>,
     scratch: Vec<u8>,
     /// The first error (or panic) of any call; every later call returns it again, so a file
     /// that lost data is never finished as if complete.
@@ -371,13 +369,11 @@ impl McapWriter {
             local,
             pool,
             in_flight: VecDeque::new(),
-            in_flight_bytes: 0,
             spare: Vec::new(),
             spare_bytes: Vec::new(),
             chunk_indexes: Vec::new(),
             written: (0, 0),
             message_counts: BTreeMap::new(),
-            bounds: None,
             scratch: Vec::new(),
             failed: None,
         };
@@ -394,7 +390,8 @@ impl McapWriter {
     /// open one) at `ratio` bytes on disk per uncompressed byte: about the file's size once
     /// they are written.
     pub fn len_estimate(&self, ratio: f64) -> u64 {
-        let pending = (self.in_flight_bytes + self.chunk.size as u64) as f64;
+        let in_flight: u64 = self.in_flight.iter().map(|&(_, raw)| raw).sum();
+        let pending = (in_flight + self.chunk.size as u64) as f64;
         self.out.pos + (pending * ratio) as u64
     }
 
@@ -534,30 +531,31 @@ impl McapWriter {
             .send(Job { chunk, spare, done })
             .map_err(|_| gone())?;
         self.in_flight.push_back((result, raw));
-        self.in_flight_bytes += raw;
         let most = 2 * pool.jobs.len();
         while self.in_flight.len() > most {
-            self.put_oldest()?;
+            self.put_oldest(true)?;
         }
-        while let Some(ready) = self
-            .in_flight
-            .front()
-            .and_then(|(rx, _)| rx.try_recv().ok())
-        {
-            self.in_flight_bytes -= self.in_flight.pop_front().map_or(0, |(_, raw)| raw);
-            self.put_chunk(ready?)?;
-        }
+        while self.put_oldest(false)? {}
         Ok(())
     }
 
-    /// Waits for the oldest chunk in flight and writes it.
-    fn put_oldest(&mut self) -> io::Result<()> {
-        let Some((rx, raw)) = self.in_flight.pop_front() else {
-            return Ok(());
+    /// Writes the oldest chunk in flight, waiting for it if `wait`; whether one was written.
+    fn put_oldest(&mut self, wait: bool) -> io::Result<bool> {
+        let Some((rx, _)) = self.in_flight.front() else {
+            return Ok(false);
         };
-        self.in_flight_bytes -= raw;
-        let encoded = rx.recv().map_err(|_| gone())??;
-        self.put_chunk(encoded)
+        let encoded = if wait {
+            rx.recv().map_err(|_| gone())?
+        } else {
+            match rx.try_recv() {
+                Ok(e) => e,
+                Err(mpsc::TryRecvError::Empty) => return Ok(false),
+                Err(mpsc::TryRecvError::Disconnected) => return Err(gone()),
+            }
+        };
+        self.in_flight.pop_front();
+        self.put_chunk(encoded?)?;
+        Ok(true)
     }
 
     /// Writes a compressed chunk and its message indexes.
@@ -574,9 +572,7 @@ impl McapWriter {
         put_u32(b, e.crc);
         put_str(b, "zstd")?;
         put_u64(b, e.compressed.len() as u64);
-        let head = std::mem::take(b);
-        self.out.write(&head)?;
-        self.scratch = head;
+        self.out.write(b)?;
         self.out.write(&e.compressed)?;
         let length = self.out.pos - start;
         let index_start = self.out.pos;
@@ -594,7 +590,6 @@ impl McapWriter {
             compressed: e.compressed.len() as u64,
             uncompressed: e.uncompressed.len() as u64,
         });
-        self.bounds = widen(self.bounds, e.bounds);
         self.written.0 += e.uncompressed.len() as u64;
         self.written.1 += self.out.pos - start;
         self.spare.push((e.uncompressed, e.compressed));
@@ -610,9 +605,7 @@ impl McapWriter {
 
     fn write_out(&mut self) -> io::Result<()> {
         self.close_chunk()?;
-        while !self.in_flight.is_empty() {
-            self.put_oldest()?;
-        }
+        while self.put_oldest(true)? {}
         self.out.file.flush()
     }
 
@@ -687,7 +680,11 @@ impl McapWriter {
 
     /// The statistics record of the whole file.
     fn statistics(&self, b: &mut Vec<u8>) -> io::Result<()> {
-        let (start, end) = self.bounds.unwrap_or_default();
+        let (start, end) = self
+            .chunk_indexes
+            .iter()
+            .fold(None, |b, c| widen(b, c.bounds))
+            .unwrap_or_default();
         put_record(b, op::STATISTICS, |b| {
             put_u64(b, self.message_counts.values().sum());
             put_u16(b, self.schemas.len() as u16);
