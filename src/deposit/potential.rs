@@ -9,7 +9,13 @@
 //!   free arc of it borders a bounded face (checked by walking, see [`super::walk`]) — each
 //!   only ever happens once, as obstacles are only added. Points found on bounded faces are
 //!   remembered per front disc for the rest of the run (a bounded face stays bounded), so a
-//!   pocket is walked once, not at every placement next to it.
+//!   pocket is walked once, not at every placement next to it, and every walk (burial,
+//!   reachability, floor) stops as soon as it passes one ([`Reach::Known`]): a region that
+//!   closes onto a known cavity is walked up to where it meets it, not once around the whole
+//!   cavity (which under a thin roof can wrap around the box, hundreds of discs). The discs
+//!   on the rest of such a merged face are not re-checked then, so the front may keep a few
+//!   that border no unbounded face: they are real obstacles, so walks stay exact, and a site
+//!   on one is never reachable.
 //! - **Floor.** While the floor is open, every placement enumerates the free floor stretches;
 //!   stretches found unreachable are remembered for ever, and floor points found reachable are
 //!   remembered until a new disc comes near their proof ([`super::floor_reach`]).
@@ -28,7 +34,7 @@ use super::floor;
 use super::floor_reach::FloorReach;
 use super::grid::{Entry, Grid};
 use super::pairs::{self, Excluded};
-use super::walk::{Reach, Start, Walker};
+use super::walk::{Bounded, Reach, Start, Walker};
 use crate::geometry::{Disc, Support};
 use crate::rng::{self, PackRng};
 use std::cmp::Reverse;
@@ -127,7 +133,7 @@ pub struct Potential {
     dead_floor: BTreeMap<u64, (f64, f64)>,
     floor_reach: FloorReach,
     /// Angles on front discs' dilated circles (at r_min) known to lie on bounded faces.
-    bounded: HashMap<u32, Vec<f64>>,
+    bounded: Bounded,
     bins: Vec<Bin>,
     pairs: Vec<Pair>,
     free_slots: Vec<u32>,
@@ -236,7 +242,8 @@ impl Potential {
                 covered.push((e.disc.x - w, 2.0 * w));
             }
         });
-        let walker = Walker::new(&self.front, self.width, r, self.r_max);
+        let walker =
+            Walker::new(&self.front, self.width, r, self.r_max).with_bounded(&self.bounded);
         let mut visited = Vec::new();
         let mut dead = Vec::new();
         let mut proofs = Vec::new();
@@ -359,7 +366,8 @@ impl Potential {
         let p = &self.pairs[slot as usize];
         let (da, db) = self.pair_discs(p);
         let (id, disc) = if da.x > db.x { (p.j, da) } else { (p.k, db) };
-        let walker = Walker::new(&self.front, self.width, r, self.r_max);
+        let walker =
+            Walker::new(&self.front, self.width, r, self.r_max).with_bounded(&self.bounded);
         let theta = (site[1] - disc.y).atan2(site[0] - disc.x);
         walker.walk(Start::Circle { id, disc, theta }, &mut Vec::new()) == Reach::Outer
     }
@@ -583,9 +591,11 @@ impl Potential {
             }
             let mut visited = Vec::new();
             let theta = highest_inner(u, v);
+            let walker =
+                Walker::new(&self.front, self.width, r, self.r_max).with_bounded(&self.bounded);
             match walker.walk(Start::Circle { id: m, disc, theta }, &mut visited) {
                 Reach::Outer => return false,
-                Reach::Pocket | Reach::Tunnel => {
+                Reach::Pocket | Reach::Tunnel | Reach::Known => {
                     for (id, th) in visited {
                         self.bounded.entry(id).or_default().push(th);
                         closed.push(id);

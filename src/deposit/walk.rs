@@ -11,7 +11,9 @@
 //!   (leaving that circle upward, the ray is free of it too);
 //! - [`Reach::Pocket`] when it comes back to its start (a bounded face);
 //! - [`Reach::Tunnel`] when it has gone once around the periodic box without such a point (a
-//!   face that wraps around the box under a roof).
+//!   face that wraps around the box under a roof);
+//! - [`Reach::Known`] when it passes a point known to lie on a bounded face at the smallest
+//!   radius (see [`Walker::with_bounded`]).
 //!
 //! Only the discs in the grid are obstacles. With the grid holding every disc that borders the
 //! unbounded face (at the smallest radius), the answer is exact: discs that border only bounded
@@ -20,6 +22,7 @@
 use super::circle::{self, Turn, TOP};
 use super::grid::{Entry, Grid};
 use crate::geometry::Disc;
+use std::collections::HashMap;
 
 /// Which face of free space a boundary point belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -30,7 +33,14 @@ pub enum Reach {
     Pocket,
     /// A face that wraps around the periodic box below a roof.
     Tunnel,
+    /// A face with a point known to lie on a bounded face at the smallest radius: not the
+    /// unbounded one.
+    Known,
 }
+
+/// Angles (radians) on discs' dilated circles at the smallest radius, by disc id, known to lie
+/// on bounded faces.
+pub type Bounded = HashMap<u32, Vec<f64>>;
 
 /// A point on the boundary of free space where a walk starts.
 #[derive(Clone, Copy, Debug)]
@@ -57,6 +67,7 @@ pub struct Walker<'a> {
     width: f64,
     r: f64,
     reach: f64,
+    bounded: Option<&'a Bounded>,
 }
 
 fn same(e: &Entry, id: u32, d: &Disc) -> bool {
@@ -72,7 +83,32 @@ impl<'a> Walker<'a> {
             width,
             r,
             reach: r_max + r,
+            bounded: None,
         }
+    }
+
+    /// This walker, also answering [`Reach::Known`] as soon as it passes one of the points of
+    /// `bounded`. Sound for any radius `r ≥ r_min`: a free point at angle θ on a disc's
+    /// dilated circle at `r` reaches the point at θ at `r_min` by a radial segment that a disc
+    /// of radius `r_min` sweeps inside the disc of radius `r`, so if the first were reachable
+    /// from above at `r`, the second would be at `r_min`; and a bounded face only ever shrinks
+    /// or splits into bounded faces, so a point once on one never borders the unbounded face
+    /// again.
+    pub fn with_bounded(self, bounded: &'a Bounded) -> Self {
+        Self {
+            bounded: Some(bounded),
+            ..self
+        }
+    }
+
+    /// Whether a known bounded point of disc `id` lies on the stretch of its dilated circle
+    /// from `theta` clockwise by `len` radians.
+    fn passes_known(&self, id: u32, theta: f64, len: f64) -> bool {
+        self.bounded.and_then(|b| b.get(&id)).is_some_and(|known| {
+            known
+                .iter()
+                .any(|&k| circle::sweep(theta, k, Turn::Clockwise) < len)
+        })
     }
 
     /// Whether the vertical ray up from `p` meets no dilated obstacle (other than the circle of
@@ -238,6 +274,9 @@ impl<'a> Walker<'a> {
                     if to_start <= best {
                         return Reach::Pocket;
                     }
+                    if self.passes_known(id, theta, best) {
+                        return Reach::Known;
+                    }
                     let Some((obstacle, a)) = next else {
                         return Reach::Pocket;
                     };
@@ -358,5 +397,54 @@ mod tests {
         let mut visited = Vec::new();
         assert_eq!(w.walk(Start::Floor { x: x0 }, &mut visited), Reach::Pocket);
         assert!(visited.len() <= 4, "{visited:?}");
+    }
+
+    /// A ring of eight discs whose gaps a disc of radius 0.05 cannot pass: its inside is a
+    /// pocket. Once one point of it is known, a walk from elsewhere inside stops there; walks
+    /// outside are not affected.
+    #[test]
+    fn a_known_bounded_point_ends_the_walk() {
+        let (cx, cy, ring) = (50.0, 3.0, 1.35);
+        let discs: Vec<Disc> = (0..8)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 8.0;
+                Disc {
+                    x: cx + ring * a.cos(),
+                    y: cy + ring * a.sin(),
+                    r: 0.5,
+                }
+            })
+            .collect();
+        let g = grid(&discs, 100.0);
+        let w = Walker::new(&g, 100.0, 0.05, 0.5);
+        let inside = |i: usize| Start::Circle {
+            id: i as u32,
+            disc: discs[i],
+            theta: (cy - discs[i].y).atan2(cx - discs[i].x),
+        };
+        let mut visited = Vec::new();
+        assert_eq!(w.walk(inside(0), &mut visited), Reach::Pocket);
+        // Every disc of the ring once, then the start's own disc again.
+        assert_eq!(visited.len(), 9, "{visited:?}");
+        let mut bounded = Bounded::new();
+        let (id, th) = visited.iter().copied().find(|&(id, _)| id == 4).unwrap();
+        bounded.insert(id, vec![th]);
+        let w = w.with_bounded(&bounded);
+        let mut again = Vec::new();
+        assert_eq!(w.walk(inside(2), &mut again), Reach::Known);
+        assert!(again.len() <= 3, "{again:?}");
+        assert_eq!(again.last().map(|v| v.0), Some(4));
+        let top = Start::Circle {
+            id: 2,
+            disc: discs[2],
+            theta: std::f64::consts::FRAC_PI_2,
+        };
+        assert_eq!(w.walk(top, &mut Vec::new()), Reach::Outer);
+        let outside = Start::Circle {
+            id: 4,
+            disc: discs[4],
+            theta: std::f64::consts::PI,
+        };
+        assert_eq!(w.walk(outside, &mut Vec::new()), Reach::Outer);
     }
 }
