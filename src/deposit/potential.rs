@@ -12,10 +12,11 @@
 //!   pocket is walked once, not at every placement next to it, and every walk (burial,
 //!   reachability, floor) stops as soon as it passes one ([`Reach::Known`]): a region that
 //!   closes onto a known cavity is walked up to where it meets it, not once around the whole
-//!   cavity (which under a thin roof can wrap around the box, hundreds of discs). The discs
-//!   on the rest of such a merged face are not re-checked then, so the front may keep a few
-//!   that border no unbounded face: they are real obstacles, so walks stay exact, and a site
-//!   on one is never reachable.
+//!   cavity (which under a thin roof can wrap around the box, hundreds of discs). Faces only
+//!   split, and a face cut off the unbounded one borders the disc that cut it, so every free
+//!   arc of each new disc is walked: its new faces are found whole at once, and the discs
+//!   that border nothing else leave the front. A disc the checks miss stays in the front: it
+//!   is a real obstacle, so walks stay exact, and a site on it is never reachable.
 //! - **Floor.** While the floor is open, every placement enumerates the free floor stretches;
 //!   stretches found unreachable are remembered for ever, and floor points found reachable are
 //!   remembered until a new disc comes near their proof ([`super::floor_reach`]).
@@ -541,8 +542,12 @@ impl Potential {
     }
 
     /// Whether disc `m` no longer borders the unbounded face at radius r_min. The points of
-    /// every walk that closed here are added to `bounded`, their discs to `closed`.
-    fn is_buried(&mut self, m: u32, closed: &mut Vec<u32>) -> bool {
+    /// every walk that closed here are added to `bounded`, their discs to `closed`. With
+    /// `every_arc`, each free arc not known bounded is walked even once one is found on the
+    /// unbounded face: done for a new disc, which borders every face it cut off the unbounded
+    /// one, so that those faces are found (and the discs that border nothing else leave the
+    /// front) at once.
+    fn is_buried(&mut self, m: u32, every_arc: bool, closed: &mut Vec<u32>) -> bool {
         let r = self.r_min;
         let disc = self.discs[m as usize];
         let big = disc.r + r;
@@ -550,7 +555,8 @@ impl Potential {
         // A free upward ray from the top of the dilated circle (which the ray test also finds
         // covered when a neighbour covers it) proves the disc borders the unbounded face.
         let walker = Walker::new(&self.front, self.width, r, self.r_max);
-        if walker.free_up(circle::at(c, big, TOP), Some((m, disc))) {
+        let mut outer = walker.free_up(circle::at(c, big, TOP), Some((m, disc)));
+        if outer && !every_arc {
             return false;
         }
         let mut covered = Vec::new();
@@ -594,6 +600,7 @@ impl Potential {
             let walker =
                 Walker::new(&self.front, self.width, r, self.r_max).with_bounded(&self.bounded);
             match walker.walk(Start::Circle { id: m, disc, theta }, &mut visited) {
+                Reach::Outer if every_arc => outer = true,
                 Reach::Outer => return false,
                 Reach::Pocket | Reach::Tunnel | Reach::Known => {
                     for (id, th) in visited {
@@ -603,7 +610,7 @@ impl Potential {
                 }
             }
         }
-        true
+        !outer
     }
 
     /// Remove from the front the discs that the new disc `n` buried.
@@ -628,7 +635,7 @@ impl Potential {
             if !self.in_front[m as usize] {
                 continue;
             }
-            if self.is_buried(m, &mut closed) {
+            if self.is_buried(m, m == n, &mut closed) {
                 self.in_front[m as usize] = false;
                 self.bounded.remove(&m);
                 let disc = self.discs[m as usize];
