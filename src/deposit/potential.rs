@@ -131,7 +131,10 @@ pub struct Potential {
     in_front: Vec<bool>,
     front: Grid,
     floor_open: bool,
-    dead_floor: BTreeMap<u64, (f64, f64)>,
+    /// Floor stretches found unreachable: `(key_bits(from), radius bits) → to`, unreachable
+    /// for that radius and every larger one. No entry lies inside another's stretch at a
+    /// radius as large or larger (it is dropped when the other comes).
+    dead_floor: BTreeMap<(u64, u64), f64>,
     floor_reach: FloorReach,
     /// Angles on front discs' dilated circles (at r_min) known to lie on bounded faces.
     bounded: Bounded,
@@ -228,11 +231,36 @@ impl Potential {
     fn floor_dead(&self, x: f64, r: f64) -> bool {
         [x, x + self.width].iter().any(|&x| {
             self.dead_floor
-                .range(..=key_bits(x))
+                .range(..=(key_bits(x), u64::MAX))
                 .rev()
                 .take(DEAD_SCAN)
-                .any(|(_, &(hi, r_dead))| x < hi && r_dead <= r)
+                .any(|(&(_, r_dead), &hi)| x < hi && f64::from_bits(r_dead) <= r)
         })
+    }
+
+    /// Remember the floor stretch `(a, b)` (`a` in `[0, L)`) unreachable at radius `r`,
+    /// dropping the stretches it holds that were found at radii ≥ r: the same pocket seen at
+    /// ever smaller radii would otherwise pile up entries until the [`DEAD_SCAN`] nearest ones
+    /// to the left of a point no longer reach the one that holds it, and the pocket would be
+    /// walked again at every placement.
+    fn add_dead_floor(&mut self, a: f64, b: f64, r: f64) {
+        // A stretch whose middle is known dead at a radius ≤ r lies wholly in that dead
+        // stretch (both are connected free floor, and free floor only shrinks).
+        if self.floor_dead(0.5 * (a + b), r) {
+            return;
+        }
+        let (ka, kr) = (key_bits(a), r.to_bits());
+        let held: Vec<(u64, u64)> = self
+            .dead_floor
+            .range((ka, kr)..(key_bits(b), 0))
+            .filter(|&(&(_, r_other), &to)| to <= b && r_other >= kr)
+            .map(|(&k, _)| k)
+            .collect();
+        for k in held {
+            self.dead_floor.remove(&k);
+        }
+        let to = self.dead_floor.entry((ka, kr)).or_insert(b);
+        *to = to.max(b);
     }
 
     /// Free floor stretches `(from, to)` at radius `r` that are reachable, canonical pieces.
@@ -277,8 +305,7 @@ impl Potential {
             self.floor_reach.insert(x, r, x0, x1);
         }
         for (a, b) in dead {
-            let e = self.dead_floor.entry(key_bits(a)).or_insert((b, r));
-            *e = (e.0.max(b), e.1.min(r));
+            self.add_dead_floor(a, b, r);
         }
         floor::canonical_pieces(&gaps, self.width)
     }
@@ -647,5 +674,42 @@ impl Potential {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One pocket found unreachable at ever smaller radii (each time a wider stretch), with
+    /// many narrower stretches of the same pocket at larger radii starting between its left end
+    /// and its middle: the widest, smallest-radius one is still found, and holds the others.
+    #[test]
+    fn a_pocket_seen_at_many_radii_stays_known_dead() {
+        let mut p = Potential::new(100.0, 0.01, 0.5);
+        for i in (0..40).rev() {
+            let r = 0.01 + 0.001 * i as f64;
+            let w = 0.5 - 0.01 * i as f64;
+            p.add_dead_floor(50.0 - w, 50.0 + w, r);
+        }
+        assert_eq!(p.dead_floor.len(), 1);
+        assert!(p.floor_dead(50.0, 0.01));
+        assert!(p.floor_dead(49.6, 0.2));
+        assert!(!p.floor_dead(50.0, 0.009));
+        assert!(!p.floor_dead(50.6, 0.2));
+        // Found in the other order (wide at the smallest radius first: the narrower ones are
+        // held by it), and a stretch at a smaller radius that holds no other: both found.
+        let mut q = Potential::new(100.0, 0.01, 0.5);
+        for i in 0..40 {
+            let r = 0.01 + 0.001 * i as f64;
+            let w = 0.5 - 0.01 * i as f64;
+            q.add_dead_floor(50.0 - w, 50.0 + w, r);
+        }
+        assert_eq!(q.dead_floor.len(), 1);
+        q.add_dead_floor(49.95, 49.96, 0.001);
+        assert_eq!(q.dead_floor.len(), 2);
+        assert!(q.floor_dead(49.955, 0.001));
+        assert!(q.floor_dead(50.0, 0.01));
+        assert!(q.floor_dead(49.6, 0.2));
     }
 }
