@@ -132,8 +132,8 @@ pub struct Potential {
     front: Grid,
     floor_open: bool,
     /// Floor stretches found unreachable: `(key_bits(from), radius bits) → to`, unreachable
-    /// for that radius and every larger one. No entry lies inside another's stretch at a
-    /// radius as large or larger (it is dropped when the other comes).
+    /// for that radius and every larger one. A stretch is dropped when one holding it at a
+    /// radius as small or smaller comes, and not added when one is known.
     dead_floor: BTreeMap<(u64, u64), f64>,
     floor_reach: FloorReach,
     /// Angles on front discs' dilated circles (at r_min) known to lie on bounded faces.
@@ -246,7 +246,7 @@ impl Potential {
     fn add_dead_floor(&mut self, a: f64, b: f64, r: f64) {
         // A stretch whose middle is known dead at a radius ≤ r lies wholly in that dead
         // stretch (both are connected free floor, and free floor only shrinks).
-        if self.floor_dead(0.5 * (a + b), r) {
+        if self.floor_dead((0.5 * (a + b)).rem_euclid(self.width), r) {
             return;
         }
         let (ka, kr) = (key_bits(a), r.to_bits());
@@ -271,8 +271,7 @@ impl Potential {
                 covered.push((e.disc.x - w, 2.0 * w));
             }
         });
-        let walker =
-            Walker::new(&self.front, self.width, r, self.r_max).with_bounded(&self.bounded);
+        let walker = self.walker(r);
         let mut visited = Vec::new();
         let mut dead = Vec::new();
         let mut proofs = Vec::new();
@@ -335,6 +334,11 @@ impl Potential {
         })
     }
 
+    /// The boundary walker for radius `r` over the front, stopping at known bounded points.
+    fn walker(&self, r: f64) -> Walker<'_> {
+        Walker::new(&self.front, self.width, r, self.r_max).with_bounded(&self.bounded)
+    }
+
     fn wrap(&self, x: f64) -> f64 {
         crate::geometry::PeriodicBox::new(self.width).wrap(x)
     }
@@ -394,10 +398,10 @@ impl Potential {
         let p = &self.pairs[slot as usize];
         let (da, db) = self.pair_discs(p);
         let (id, disc) = if da.x > db.x { (p.j, da) } else { (p.k, db) };
-        let walker =
-            Walker::new(&self.front, self.width, r, self.r_max).with_bounded(&self.bounded);
         let theta = (site[1] - disc.y).atan2(site[0] - disc.x);
-        walker.walk(Start::Circle { id, disc, theta }, &mut Vec::new()) == Reach::Outer
+        self.walker(r)
+            .walk(Start::Circle { id, disc, theta }, &mut Vec::new())
+            == Reach::Outer
     }
 
     /// A lower bound of the site height of pair `slot` over its allowed radii in `[lo, hi]`,
@@ -581,8 +585,9 @@ impl Potential {
         let c = [disc.x, disc.y];
         // A free upward ray from the top of the dilated circle (which the ray test also finds
         // covered when a neighbour covers it) proves the disc borders the unbounded face.
-        let walker = Walker::new(&self.front, self.width, r, self.r_max);
-        let mut outer = walker.free_up(circle::at(c, big, TOP), Some((m, disc)));
+        let mut outer = self
+            .walker(r)
+            .free_up(circle::at(c, big, TOP), Some((m, disc)));
         if outer && !every_arc {
             return false;
         }
@@ -624,9 +629,10 @@ impl Potential {
             }
             let mut visited = Vec::new();
             let theta = highest_inner(u, v);
-            let walker =
-                Walker::new(&self.front, self.width, r, self.r_max).with_bounded(&self.bounded);
-            match walker.walk(Start::Circle { id: m, disc, theta }, &mut visited) {
+            match self
+                .walker(r)
+                .walk(Start::Circle { id: m, disc, theta }, &mut visited)
+            {
                 Reach::Outer if every_arc => outer = true,
                 Reach::Outer => return false,
                 Reach::Pocket | Reach::Tunnel | Reach::Known => {

@@ -95,9 +95,6 @@ impl<'a> Walker<'a> {
     /// or splits into bounded faces, so a point once on one never borders the unbounded face
     /// again.
     pub fn with_bounded(self, bounded: &'a Bounded) -> Self {
-        if std::env::var_os("NOKNOWN").is_some() {
-            return self;
-        }
         Self {
             bounded: Some(bounded),
             ..self
