@@ -290,10 +290,8 @@ impl Recorder {
     /// Writes out the open chunk if the flush interval has passed since the last flush. Call
     /// it at least every flush interval while no messages arrive.
     pub fn flush_if_due(&mut self) -> Result<(), RecordError> {
-        let f = &mut self.file;
-        if f.last_flush.elapsed() >= self.config.flush_interval {
-            f.writer.flush().map_err(io_err(&f.part))?;
-            f.last_flush = Instant::now();
+        if self.file.last_flush.elapsed() >= self.config.flush_interval {
+            self.flush()?;
         }
         Ok(())
     }
@@ -597,29 +595,34 @@ struct Rewrite {
 }
 
 impl Rewrite {
-    fn message(&mut self, m: &Message<'_>) -> io::Result<()> {
-        let channel = match self.channels.get(&m.channel.id) {
-            Some(&c) => c,
-            None => {
-                let schema = match &m.channel.schema {
-                    None => 0,
-                    Some(s) => match self.schemas.get(&s.id) {
-                        Some(&id) => id,
-                        None => {
-                            let id = self.writer.add_schema(&s.name, &s.encoding, &s.data)?;
-                            self.schemas.insert(s.id, id);
-                            id
-                        }
-                    },
-                };
-                let c = &m.channel;
-                let id =
-                    self.writer
-                        .add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)?;
-                self.channels.insert(c.id, id);
-                id
-            }
+    /// This file's id of the input's schema `s` (0: none), declared on first use.
+    fn schema(&mut self, s: Option<&mcap::Schema<'_>>) -> io::Result<u16> {
+        let Some(s) = s else {
+            return Ok(0);
         };
+        if let Some(&id) = self.schemas.get(&s.id) {
+            return Ok(id);
+        }
+        let id = self.writer.add_schema(&s.name, &s.encoding, &s.data)?;
+        self.schemas.insert(s.id, id);
+        Ok(id)
+    }
+
+    /// This file's id of the input's channel `c`, declared (with its schema) on first use.
+    fn channel(&mut self, c: &mcap::Channel<'_>) -> io::Result<u16> {
+        if let Some(&id) = self.channels.get(&c.id) {
+            return Ok(id);
+        }
+        let schema = self.schema(c.schema.as_deref())?;
+        let id = self
+            .writer
+            .add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)?;
+        self.channels.insert(c.id, id);
+        Ok(id)
+    }
+
+    fn message(&mut self, m: &Message<'_>) -> io::Result<()> {
+        let channel = self.channel(&m.channel)?;
         let header = Header {
             channel,
             sequence: m.sequence,
