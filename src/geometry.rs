@@ -50,6 +50,19 @@ impl Particle {
     }
 }
 
+/// `x.rem_euclid(period)` (`period` > 0), bit for bit, without libm's `fmod` where that is
+/// the identity: for |x| < period `fmod` is exact, so `x` or `x + period` is its result.
+#[inline]
+pub fn rem_period(x: f64, period: f64) -> f64 {
+    if (0.0..period).contains(&x) {
+        x
+    } else if x > -period && x < 0.0 {
+        x + period
+    } else {
+        x.rem_euclid(period)
+    }
+}
+
 /// The periodic box: width `L` in x, floor at `y = 0`, open top.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PeriodicBox {
@@ -66,7 +79,7 @@ impl PeriodicBox {
     /// `x` wrapped into `[0, L)`.
     #[inline]
     pub fn wrap(&self, x: f64) -> f64 {
-        let w = x.rem_euclid(self.width);
+        let w = rem_period(x, self.width);
         // rem_euclid can round up to exactly L for tiny negative x.
         if w >= self.width {
             0.0
@@ -95,5 +108,43 @@ impl PeriodicBox {
         let w = self.width;
         let alt = if d0 >= 0.0 { d0 - w } else { d0 + w };
         [d0, alt].into_iter().filter(move |d| d.abs() < reach)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// `rem_period` is `rem_euclid` bit for bit, at the edges of its shortcuts too.
+    #[test]
+    fn rem_period_edges() {
+        for p in [1.0, std::f64::consts::TAU, 100.0, 0.3] {
+            for x in [
+                0.0,
+                -0.0,
+                p,
+                -p,
+                p - 1e-12,
+                -1e-300,
+                -p + 1e-12,
+                2.5 * p,
+                -7.25 * p,
+                f64::MIN_POSITIVE,
+            ] {
+                assert_eq!(
+                    rem_period(x, p).to_bits(),
+                    x.rem_euclid(p).to_bits(),
+                    "{x} mod {p}"
+                );
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn rem_period_is_rem_euclid(x in -1e4f64..1e4, p in 1e-3f64..1e3) {
+            prop_assert_eq!(rem_period(x, p).to_bits(), x.rem_euclid(p).to_bits());
+        }
     }
 }

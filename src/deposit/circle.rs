@@ -14,22 +14,52 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 /// one. `None` when the dilated circles do not cross or the centres are vertically aligned (no
 /// stable site). Symmetric in `a`, `b` bit for bit.
 pub fn pair_site(a: Disc, b: Disc, r: f64) -> Option<[f64; 2]> {
-    let (a, b) = if a.x <= b.x { (a, b) } else { (b, a) };
-    let (ex, ey) = (b.x - a.x, b.y - a.y);
-    if ex <= 0.0 {
-        return None;
+    PairFrame::new(a, b)?.site(r)
+}
+
+/// What [`pair_site`] computes once for a pair, whatever the radius: the left disc and the unit
+/// vector to the right one. Sites from it are bit for bit those of [`pair_site`].
+#[derive(Clone, Copy, Debug)]
+pub struct PairFrame {
+    left: Disc,
+    right_r: f64,
+    d2: f64,
+    d: f64,
+    u: [f64; 2],
+}
+
+impl PairFrame {
+    /// The frame of discs `a`, `b`; `None` when their centres are vertically aligned.
+    pub fn new(a: Disc, b: Disc) -> Option<Self> {
+        let (a, b) = if a.x <= b.x { (a, b) } else { (b, a) };
+        let (ex, ey) = (b.x - a.x, b.y - a.y);
+        if ex <= 0.0 {
+            return None;
+        }
+        let d2 = ex * ex + ey * ey;
+        let d = d2.sqrt();
+        Some(Self {
+            left: a,
+            right_r: b.r,
+            d2,
+            d,
+            u: [ex / d, ey / d],
+        })
     }
-    let d2 = ex * ex + ey * ey;
-    let d = d2.sqrt();
-    let (ra, rb) = (a.r + r, b.r + r);
-    let t = (d2 + ra * ra - rb * rb) / (2.0 * d);
-    let h2 = ra * ra - t * t;
-    if h2.is_nan() || h2 <= 0.0 {
-        return None;
+
+    /// The site for a disc of radius `r`, as [`pair_site`].
+    pub fn site(&self, r: f64) -> Option<[f64; 2]> {
+        let a = self.left;
+        let (ra, rb) = (a.r + r, self.right_r + r);
+        let t = (self.d2 + ra * ra - rb * rb) / (2.0 * self.d);
+        let h2 = ra * ra - t * t;
+        if h2.is_nan() || h2 <= 0.0 {
+            return None;
+        }
+        let h = h2.sqrt();
+        let [ux, uy] = self.u;
+        Some([a.x + t * ux - h * uy, a.y + t * uy + h * ux])
     }
-    let h = h2.sqrt();
-    let (ux, uy) = (ex / d, ey / d);
-    Some([a.x + t * ux - h * uy, a.y + t * uy + h * ux])
 }
 
 /// The point of disc `s`'s surface that a disc centred at `p` touches.
@@ -151,15 +181,7 @@ pub fn sweep(from: f64, to: f64, turn: Turn) -> f64 {
         Turn::Clockwise => from - to,
         Turn::CounterClockwise => to - from,
     };
-    // `rem_euclid` without its libm `fmod` call where that is the identity (|d| < 2π: fmod is
-    // exact, so the result is bit for bit the same).
-    if (0.0..TAU).contains(&d) {
-        d
-    } else if d > -TAU && d < 0.0 {
-        d + TAU
-    } else {
-        d.rem_euclid(TAU)
-    }
+    crate::geometry::rem_period(d, TAU)
 }
 
 /// The angle of the top of a circle.

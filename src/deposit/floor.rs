@@ -14,14 +14,15 @@ pub fn circle_gaps(covered: &mut Vec<(f64, f64)>, period: f64) -> Vec<(f64, f64)
         if l >= period {
             return Vec::new();
         }
-        let s = s.rem_euclid(period);
+        let s = crate::geometry::rem_period(s, period);
         covered[i] = (s, l);
         if s + l > period {
             covered[i] = (s, period - s);
             covered.push((0.0, s + l - period));
         }
     }
-    covered.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // The gaps do not depend on the order of arcs with equal starts.
+    covered.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
     let mut gaps = Vec::new();
     let mut end = 0.0;
     for &(s, l) in covered.iter() {

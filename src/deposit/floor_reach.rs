@@ -55,7 +55,7 @@ impl FloorReach {
     /// Remember that the floor point `x` is reachable for radius `r`, proved by a path spanning
     /// abscissae `[x0, x1]` (same frame as `x`).
     pub fn insert(&mut self, x: f64, r: f64, x0: f64, x1: f64) {
-        let x = x.rem_euclid(self.width);
+        let x = crate::geometry::rem_period(x, self.width);
         let p = Proof { r, x0, x1 };
         let e = self.points.entry(x.to_bits()).or_insert(p);
         if r > e.r {
@@ -69,7 +69,7 @@ impl FloorReach {
         self.points.retain(|_, p| {
             let m = r_n + p.r;
             let lo = p.x0 - m;
-            let image = lo + (x_n - lo).rem_euclid(w);
+            let image = lo + crate::geometry::rem_period(x_n - lo, w);
             image > p.x1 + m
         });
     }

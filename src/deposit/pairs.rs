@@ -9,12 +9,16 @@
 //! so exclusion only ever prunes radii that the exact test would reject: every radius near a
 //! boundary is still tested exactly.
 
-use super::circle;
+use super::circle::{self, PairFrame};
 use crate::geometry::Disc;
 use smallvec::SmallVec;
 
 /// Relative margin by which excluded radius intervals are shrunk at each finite end.
 const MARGIN: f64 = 1e-9;
+
+/// Split radii of one pair (at most five: existence and four stability changes), with the
+/// range's ends: kept inline, as pairs and blockers are tested many times per placement.
+type Radii = SmallVec<[f64; 8]>;
 
 /// A set of excluded radii: disjoint open intervals, sorted (the first two kept inline, so a
 /// pair with no more allocates nothing; pairs come and go at every placement).
@@ -36,6 +40,17 @@ impl Excluded {
             }
         }
         (r <= hi).then_some(r)
+    }
+
+    /// The largest radius of `[lo, hi]` that is not excluded.
+    pub fn last_allowed(&self, lo: f64, hi: f64) -> Option<f64> {
+        let mut r = hi;
+        for &(a, b) in self.0.iter().rev() {
+            if a < r && r < b {
+                r = a;
+            }
+        }
+        (r >= lo).then_some(r)
     }
 
     /// Starts of the allowed stretches of `[lo, hi]`.
@@ -81,7 +96,7 @@ impl Excluded {
 
 /// Radii at which a pair's site on `(a, b)` may start or stop being stable: the site directly
 /// above either centre or level with either centre (each a linear equation in r).
-fn stability_splits(a: Disc, b: Disc, out: &mut Vec<f64>) {
+fn stability_splits(a: Disc, b: Disc, out: &mut Radii) {
     let (a, b) = if a.x <= b.x { (a, b) } else { (b, a) };
     let mut push = |num: f64, den: f64| {
         let r = num / den;
@@ -101,7 +116,7 @@ fn stability_splits(a: Disc, b: Disc, out: &mut Vec<f64>) {
 
 /// Radii at which the site on `(a, b)` is tangent to disc `c` (the Apollonius problem with all
 /// three tangencies external); `None` when the centres are collinear.
-fn tangency_splits(a: Disc, b: Disc, c: Disc, out: &mut Vec<f64>) -> Option<()> {
+fn tangency_splits(a: Disc, b: Disc, c: Disc, out: &mut Radii) -> Option<()> {
     let (bx, by) = (b.x - a.x, b.y - a.y);
     let (cx, cy) = (c.x - a.x, c.y - a.y);
     let det = bx * cy - by * cx;
@@ -138,15 +153,15 @@ fn tangency_splits(a: Disc, b: Disc, c: Disc, out: &mut Vec<f64>) -> Option<()> 
 /// extend to infinity).
 fn exclude_where(
     ex: &mut Excluded,
-    splits: &mut Vec<f64>,
+    splits: &mut Radii,
     r_lo: f64,
     r_hi: f64,
     bad: impl Fn(f64) -> bool,
 ) {
-    splits.retain(|&s| s > r_lo && s < r_hi);
+    splits.retain(|s| *s > r_lo && *s < r_hi);
     splits.sort_by(f64::total_cmp);
     splits.dedup();
-    let mut bounds = Vec::with_capacity(splits.len() + 2);
+    let mut bounds = Radii::new();
     bounds.push(r_lo);
     bounds.extend_from_slice(splits);
     bounds.push(r_hi);
@@ -169,22 +184,32 @@ pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64) -> Excluded {
     let mut ex = Excluded::default();
     let d = (b.x - a.x).hypot(b.y - a.y);
     let r0 = 0.5 * (d - a.r - b.r);
-    let mut splits = vec![r0];
+    let mut splits: Radii = smallvec::smallvec![r0];
     stability_splits(a, b, &mut splits);
+    // The probes take the site's distances to the centres as the radii sums they equal, not
+    // as `hypot`s: a probe lies inside a stretch of constant stability, away from its ends.
+    let frame = PairFrame::new(a, b);
     exclude_where(&mut ex, &mut splits, r_lo, r_hi, |r| {
-        circle::pair_site(a, b, r).is_none_or(|p| !circle::is_stable(p, a, b))
+        frame.and_then(|f| f.site(r)).is_none_or(|p| {
+            let (ca, cb) = (
+                circle::contact_point_at(p, a, a.r + r),
+                circle::contact_point_at(p, b, b.r + r),
+            );
+            !circle::is_stable_on(p, ca, cb)
+        })
     });
     ex
 }
 
 /// Add to `ex` the radii of `[r_lo, r_hi]` for which disc `c` overlaps the site on `(a, b)`.
 pub fn exclude_blocker(ex: &mut Excluded, a: Disc, b: Disc, c: Disc, r_lo: f64, r_hi: f64) {
-    let mut splits = Vec::with_capacity(2);
+    let mut splits = Radii::new();
     if tangency_splits(a, b, c, &mut splits).is_none() {
         return;
     }
+    let frame = PairFrame::new(a, b);
     exclude_where(ex, &mut splits, r_lo, r_hi, |r| {
-        circle::pair_site(a, b, r).is_some_and(|p| {
+        frame.and_then(|f| f.site(r)).is_some_and(|p| {
             let big = c.r + r;
             (p[0] - c.x).powi(2) + (p[1] - c.y).powi(2) < big * big
         })
@@ -197,7 +222,7 @@ mod tests {
     use proptest::prelude::*;
 
     #[test]
-    fn excluded_merge_and_first_allowed() {
+    fn excluded_merge_and_first_and_last_allowed() {
         let mut e = Excluded::default();
         e.add(1.0, 2.0);
         e.add(1.5, 3.0);
@@ -215,6 +240,18 @@ mod tests {
             Some(true)
         );
         assert_eq!(e.first_allowed(1.2, 2.5), None);
+        assert_eq!(e.last_allowed(0.0, 10.0), Some(10.0));
+        assert_eq!(
+            e.last_allowed(0.0, 2.5).map(|r| (r - 1.0).abs() < 1e-6),
+            Some(true)
+        );
+        assert_eq!(e.last_allowed(1.2, 2.5), None);
+        assert_eq!(e.last_allowed(-2.0, 0.2), None);
+        e.add(4.0, f64::INFINITY);
+        assert_eq!(
+            e.last_allowed(0.0, 10.0).map(|r| (r - 4.0).abs() < 1e-6),
+            Some(true)
+        );
     }
 
     fn disc() -> impl Strategy<Value = Disc> {

@@ -30,16 +30,16 @@
 //!   its height; the search stops at the first reachable one. A blocker found on the way is
 //!   turned into an excluded radius interval for that pair.
 
-use super::circle::{self, TOP};
+use super::circle::{self, PairFrame, TOP};
 use super::floor;
 use super::floor_reach::FloorReach;
 use super::grid::{Entry, Grid};
 use super::pairs::{self, Excluded};
 use super::walk::{Bounded, Reach, Start, Walker};
-use crate::geometry::{Disc, Support};
+use crate::geometry::{rem_period, Disc, Support};
 use crate::rng::{self, PackRng};
 use std::cmp::Reverse;
-use std::collections::{BTreeMap, BinaryHeap, HashMap, HashSet};
+use std::collections::{BTreeMap, BinaryHeap, HashMap, HashSet, VecDeque};
 use std::f64::consts::TAU;
 
 /// Ratio between the largest and the smallest radius of one search bin.
@@ -68,11 +68,45 @@ struct Entry2 {
     gen: u32,
 }
 
+/// The pairs that may serve one radius range, in key order: a min-heap of the entries pushed
+/// since they were last popped, and the entries a search popped and put back unchanged, which
+/// come out of a search in key order and so stay a sorted queue (one step to take out and put
+/// back, not two heap sifts from the top). Together they pop in the order one heap would.
 #[derive(Debug)]
 struct Bin {
     lo: f64,
     hi: f64,
     heap: BinaryHeap<Reverse<Entry2>>,
+    kept: VecDeque<Entry2>,
+}
+
+impl Bin {
+    /// The smallest entry.
+    fn peek(&self) -> Option<Entry2> {
+        let top = self.heap.peek().map(|&Reverse(e)| e);
+        match (top, self.kept.front()) {
+            (Some(t), Some(&k)) => Some(t.min(k)),
+            (t, k) => t.or(k.copied()),
+        }
+    }
+
+    /// Take out the smallest entry, `top` (as [`Bin::peek`] gave it).
+    fn pop(&mut self, top: Entry2) {
+        if self.kept.front() == Some(&top) {
+            self.kept.pop_front();
+        } else {
+            self.heap.pop();
+        }
+    }
+
+    /// Put back `kept`, entries popped in order and unchanged (all below what is left), and
+    /// push `raised`, entries whose key went up.
+    fn put_back(&mut self, kept: &[Entry2], raised: &[Entry2]) {
+        for &e in kept.iter().rev() {
+            self.kept.push_front(e);
+        }
+        self.heap.extend(raised.iter().map(|&e| Reverse(e)));
+    }
 }
 
 /// What testing a pair at one radius found.
@@ -135,6 +169,8 @@ pub struct Potential {
     /// for that radius and every larger one. A stretch is dropped when one holding it at a
     /// radius as small or smaller comes, and not added when one is known.
     dead_floor: BTreeMap<(u64, u64), f64>,
+    /// How many of `dead_floor`'s stretches cross the periodic edge (end beyond L).
+    dead_floor_wrapping: usize,
     floor_reach: FloorReach,
     /// Angles on front discs' dilated circles (at r_min) known to lie on bounded faces.
     bounded: Bounded,
@@ -176,6 +212,7 @@ impl Potential {
                     r_min * q.powi(i as i32 + 1)
                 },
                 heap: BinaryHeap::new(),
+                kept: VecDeque::new(),
             })
             .collect();
         Self {
@@ -188,6 +225,7 @@ impl Potential {
             front: Grid::new(width, r_max),
             floor_open: true,
             dead_floor: BTreeMap::new(),
+            dead_floor_wrapping: 0,
             floor_reach: FloorReach::new(width),
             bounded: HashMap::new(),
             bins,
@@ -229,13 +267,15 @@ impl Potential {
     /// a stretch found unreachable at a radius ≤ r (unreachable stays unreachable for larger
     /// discs and for ever, as obstacles only accumulate).
     fn floor_dead(&self, x: f64, r: f64) -> bool {
-        [x, x + self.width].iter().any(|&x| {
+        let dead_at = |x: f64| {
             self.dead_floor
                 .range(..=(key_bits(x), u64::MAX))
                 .rev()
                 .take(DEAD_SCAN)
                 .any(|(&(_, r_dead), &hi)| x < hi && f64::from_bits(r_dead) <= r)
-        })
+        };
+        // Only a stretch across the periodic edge can hold `x + L`.
+        dead_at(x) || (self.dead_floor_wrapping > 0 && dead_at(x + self.width))
     }
 
     /// Remember the floor stretch `(a, b)` (`a` in `[0, L)`) unreachable at radius `r`,
@@ -246,7 +286,7 @@ impl Potential {
     fn add_dead_floor(&mut self, a: f64, b: f64, r: f64) {
         // A stretch whose middle is known dead at a radius ≤ r lies wholly in that dead
         // stretch (both are connected free floor, and free floor only shrinks).
-        if self.floor_dead((0.5 * (a + b)).rem_euclid(self.width), r) {
+        if self.floor_dead(rem_period(0.5 * (a + b), self.width), r) {
             return;
         }
         let (ka, kr) = (key_bits(a), r.to_bits());
@@ -256,10 +296,16 @@ impl Potential {
             .filter(|&(&(_, r_other), &to)| to <= b && r_other >= kr)
             .map(|(&k, _)| k)
             .collect();
+        let w = self.width;
         for k in held {
-            self.dead_floor.remove(&k);
+            if self.dead_floor.remove(&k).is_some_and(|to| to > w) {
+                self.dead_floor_wrapping -= 1;
+            }
         }
-        let to = self.dead_floor.entry((ka, kr)).or_insert(b);
+        let to = self.dead_floor.entry((ka, kr)).or_insert(f64::NEG_INFINITY);
+        if *to <= w && b > w {
+            self.dead_floor_wrapping += 1;
+        }
         *to = to.max(b);
     }
 
@@ -278,7 +324,7 @@ impl Potential {
         let gaps: Vec<(f64, f64)> = floor::circle_gaps(&mut covered, self.width)
             .into_iter()
             .filter(|&(a, b)| {
-                if b <= a || self.floor_dead((0.5 * (a + b)).rem_euclid(self.width), r) {
+                if b <= a || self.floor_dead(rem_period(0.5 * (a + b), self.width), r) {
                     return false;
                 }
                 if self.front.is_empty() || self.floor_reach.known(a, b, r) {
@@ -409,10 +455,22 @@ impl Potential {
     fn bin_key(&self, slot: u32, lo: f64, hi: f64) -> Option<u64> {
         let p = &self.pairs[slot as usize];
         let (a, b) = self.pair_discs(p);
-        let floor_key = a.y.max(b.y);
+        Self::key_in(&p.excluded, a.y.max(b.y), PairFrame::new(a, b), lo, hi)
+    }
+
+    /// [`Potential::bin_key`] from the pair's exclusions, its higher centre's height and its
+    /// frame: a stable site lies above both centres.
+    fn key_in(
+        excluded: &Excluded,
+        floor_key: f64,
+        frame: Option<PairFrame>,
+        lo: f64,
+        hi: f64,
+    ) -> Option<u64> {
         let mut key = f64::INFINITY;
-        for r in p.excluded.allowed_starts(lo, hi) {
-            let y = circle::pair_site(a, b, r).map_or(floor_key, |s| s[1] - 1e-7 * (1.0 + r));
+        for r in excluded.allowed_starts(lo, hi) {
+            let site = frame.and_then(|f| f.site(r));
+            let y = site.map_or(floor_key, |s| s[1] - 1e-7 * (1.0 + r));
             key = key.min(y.max(floor_key));
         }
         key.is_finite().then(|| key_bits(key))
@@ -425,9 +483,9 @@ impl Potential {
         // is walked only once no entry left in the heap can hold a lower one.
         let mut found: Vec<([f64; 2], f64, u32)> = Vec::new();
         let mut best: Option<([f64; 2], u32)> = None;
-        let mut retry: Vec<Entry2> = Vec::new();
+        let (mut kept, mut raised) = (Vec::new(), Vec::new());
         loop {
-            let next = self.bins[b].heap.peek().map(|&Reverse(e)| e);
+            let next = self.bins[b].peek();
             if let Some(&(site, _, slot)) = found.first() {
                 if next.is_none_or(|t| t.key > key_bits(site[1])) {
                     found.remove(0);
@@ -441,7 +499,7 @@ impl Potential {
             let Some(top) = next else {
                 break;
             };
-            self.bins[b].heap.pop();
+            self.bins[b].pop(top);
             let p = &self.pairs[top.slot as usize];
             if !p.live || p.gen != top.gen {
                 continue;
@@ -453,20 +511,16 @@ impl Potential {
                         s[1] < site[1] || (s[1] == site[1] && sx <= x)
                     });
                     found.insert(at, (site, x, top.slot));
-                    retry.push(top);
+                    kept.push(top);
                 }
-                Outcome::Keep => retry.push(top),
-                Outcome::Rekey(key) => retry.push(Entry2 {
-                    key: key.max(top.key),
-                    ..top
-                }),
+                Outcome::Keep => kept.push(top),
+                Outcome::Rekey(key) if key <= top.key => kept.push(top),
+                Outcome::Rekey(key) => raised.push(Entry2 { key, ..top }),
                 Outcome::DropEntry => {}
                 Outcome::Dead => self.kill(top.slot),
             }
         }
-        for e in retry {
-            self.bins[b].heap.push(Reverse(e));
-        }
+        self.bins[b].put_back(&kept, &raised);
         let (site, slot) = best?;
         let p = &self.pairs[slot as usize];
         Some(Placement {
@@ -528,9 +582,12 @@ impl Potential {
         };
         let (a, b) = self.pair_discs(&p);
         p.excluded = pairs::initial_exclusion(a, b, self.r_min, self.r_max);
-        if p.excluded.first_allowed(self.r_min, self.r_max).is_none() {
+        let (Some(first), Some(last)) = (
+            p.excluded.first_allowed(self.r_min, self.r_max),
+            p.excluded.last_allowed(self.r_min, self.r_max),
+        ) else {
             return;
-        }
+        };
         let slot = match self.free_slots.pop() {
             Some(s) => {
                 p.gen = self.pairs[s as usize].gen;
@@ -542,11 +599,16 @@ impl Potential {
                 (self.pairs.len() - 1) as u32
             }
         };
-        let gen = self.pairs[slot as usize].gen;
-        for b in 0..self.bins.len() {
-            let (lo, hi) = (self.bins[b].lo, self.bins[b].hi);
-            if let Some(key) = self.bin_key(slot, lo, hi) {
-                self.bins[b].heap.push(Reverse(Entry2 { key, slot, gen }));
+        let p = &self.pairs[slot as usize];
+        let (gen, frame, floor_key) = (p.gen, PairFrame::new(a, b), a.y.max(b.y));
+        // Bins wholly outside [first, last] have no allowed radius.
+        for bin in self
+            .bins
+            .iter_mut()
+            .filter(|b| b.hi >= first && b.lo <= last)
+        {
+            if let Some(key) = Self::key_in(&p.excluded, floor_key, frame, bin.lo, bin.hi) {
+                bin.heap.push(Reverse(Entry2 { key, slot, gen }));
             }
         }
     }
@@ -564,11 +626,13 @@ impl Potential {
             self.kill(s);
         }
         let pairs = &self.pairs;
+        let current = |e: &Entry2| {
+            let p = &pairs[e.slot as usize];
+            p.live && p.gen == e.gen
+        };
         for bin in &mut self.bins {
-            bin.heap.retain(|Reverse(e)| {
-                let p = &pairs[e.slot as usize];
-                p.live && p.gen == e.gen
-            });
+            bin.heap.retain(|Reverse(e)| current(e));
+            bin.kept.retain(current);
         }
     }
 
@@ -717,5 +781,17 @@ mod tests {
         assert!(q.floor_dead(49.955, 0.001));
         assert!(q.floor_dead(50.0, 0.01));
         assert!(q.floor_dead(49.6, 0.2));
+        // A stretch across the periodic edge holds points on both sides of it, until a wider
+        // one at a smaller radius takes its place.
+        assert!(!q.floor_dead(0.2, 0.05));
+        q.add_dead_floor(99.5, 100.5, 0.05);
+        assert_eq!(q.dead_floor_wrapping, 1);
+        assert!(q.floor_dead(0.2, 0.05) && q.floor_dead(99.7, 0.05));
+        assert!(!q.floor_dead(0.6, 0.05) && !q.floor_dead(0.2, 0.04));
+        q.add_dead_floor(99.0, 100.7, 0.04);
+        assert_eq!(q.dead_floor_wrapping, 1);
+        assert!(q.floor_dead(0.6, 0.04) && q.floor_dead(0.2, 0.05));
+        q.add_dead_floor(98.0, 99.9, 0.01);
+        assert_eq!(q.dead_floor_wrapping, 1);
     }
 }
