@@ -22,8 +22,9 @@
 //!   remembered until a new disc comes near their proof ([`super::floor_reach`]).
 //! - **Pairs.** Every pair of front discs close enough to hold a disc between them is a
 //!   candidate, with the set of radii for which it provably cannot ([`super::pairs`]). The radius
-//!   range of the sample is cut into geometric bins; each bin has a min-heap of the pairs that
-//!   may serve it, keyed by a lower bound of their site height.
+//!   range of the sample is cut into geometric bins; each bin keeps the pairs that may serve it
+//!   in the order of a lower bound of their site height (a min-heap, and a sorted queue of the
+//!   entries a search put back unchanged).
 //! - **Search.** For a disc of radius r, pairs are popped in key order from r's bin and tested
 //!   exactly (site, stability, overlap with front discs within 1e−9·d_min). Reachability (by
 //!   walking) is decided only for the lowest free, stable site found, once the next key exceeds
