@@ -201,15 +201,21 @@ pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64) -> Excluded {
     ex
 }
 
-/// Add to `ex` the radii of `[r_lo, r_hi]` for which disc `c` overlaps the site on `(a, b)`.
-pub fn exclude_blocker(ex: &mut Excluded, a: Disc, b: Disc, c: Disc, r_lo: f64, r_hi: f64) {
+/// Add to `ex` the radii of `[r_lo, r_hi]` for which disc `c` overlaps the site on `(a, b)`;
+/// `frame` is `PairFrame::new(a, b)` (the caller has it from testing the site).
+pub fn exclude_blocker(
+    ex: &mut Excluded,
+    (a, b, frame): (Disc, Disc, &PairFrame),
+    c: Disc,
+    r_lo: f64,
+    r_hi: f64,
+) {
     let mut splits = Radii::new();
     if tangency_splits(a, b, c, &mut splits).is_none() {
         return;
     }
-    let frame = PairFrame::new(a, b);
     exclude_where(ex, &mut splits, r_lo, r_hi, |r| {
-        frame.and_then(|f| f.site(r)).is_some_and(|p| {
+        frame.site(r).is_some_and(|p| {
             let big = c.r + r;
             (p[0] - c.x).powi(2) + (p[1] - c.y).powi(2) < big * big
         })
@@ -281,8 +287,12 @@ mod tests {
         #[test]
         fn blocker_exclusion_is_exact(a in disc(), b in disc(), c in disc()) {
             prop_assume!(separate(a, b) && separate(a, c) && separate(b, c));
+            // Centres with equal x (no frame) have no site at all.
+            let Some(frame) = PairFrame::new(a, b) else {
+                return Ok(());
+            };
             let mut ex = Excluded::default();
-            exclude_blocker(&mut ex, a, b, c, 0.01, 0.5);
+            exclude_blocker(&mut ex, (a, b, &frame), c, 0.01, 0.5);
             for i in 0..=2000 {
                 let r = 0.01 + 0.49 * i as f64 / 2000.0;
                 if let Some(p) = circle::pair_site(a, b, r) {

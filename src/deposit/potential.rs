@@ -403,7 +403,7 @@ impl Potential {
             return rekey(self.bin_key(slot, lo, hi));
         }
         let (da, db) = self.pair_discs(p);
-        let Some(site) = circle::pair_site(da, db, r) else {
+        let Some((frame, site)) = PairFrame::new(da, db).and_then(|f| Some((f, f.site(r)?))) else {
             return Outcome::Keep;
         };
         if !circle::is_stable(site, da, db) || site[1] < r - self.tol {
@@ -426,15 +426,10 @@ impl Potential {
         });
         if let Some(e) = blocker {
             let (r_lo, r_hi) = (self.r_min, self.r_max);
-            pairs::exclude_blocker(
-                &mut self.pairs[slot as usize].excluded,
-                da,
-                db,
-                e.disc,
-                r_lo,
-                r_hi,
-            );
-            return rekey(self.bin_key(slot, lo, hi));
+            let excluded = &mut self.pairs[slot as usize].excluded;
+            pairs::exclude_blocker(excluded, (da, db, &frame), e.disc, r_lo, r_hi);
+            let floor_key = da.y.max(db.y);
+            return rekey(Self::key_in(excluded, floor_key, Some(frame), lo, hi));
         }
         Outcome::Site(site)
     }
