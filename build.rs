@@ -525,6 +525,26 @@ fn read_elem(b: &Base) -> String {
     }
 }
 
+/// The access paths (from `self`) of every 8-byte scalar of `key` in CDR order, if the
+/// message is made of nothing else (scalar `float64`, `int64`, `uint64` fields and messages
+/// made the same way): its CDR is then these values back to back after one alignment to 8,
+/// with no padding between them.
+fn plain8_paths(defs: &BTreeMap<Key, MsgDef>, key: &Key, prefix: &str) -> Option<Vec<String>> {
+    let mut paths = Vec::new();
+    for f in &defs[key].fields {
+        if !matches!(f.array, Array::Scalar) {
+            return None;
+        }
+        let path = format!("{prefix}.{}", ident(&f.name).ok()?);
+        match &f.base {
+            Base::Prim(Prim::F64 | Prim::I64 | Prim::U64) => paths.push(path),
+            Base::Msg(k) => paths.extend(plain8_paths(defs, k, &path)?),
+            _ => return None,
+        }
+    }
+    Some(paths)
+}
+
 fn write_field(f: &Field, id: &str) -> String {
     let acc = format!("self.{id}");
     match (f.array, &f.base) {
@@ -646,8 +666,19 @@ fn generate(defs: &BTreeMap<Key, MsgDef>) -> Result<String, String> {
             );
             let _ = writeln!(out, "        const CDR_MIN_SIZE: usize = {min};");
             out.push_str("        fn write_cdr(&self, w: &mut CdrWriter<'_>) {\n");
-            for f in &d.fields {
-                let _ = writeln!(out, "            {}", write_field(f, &ident(&f.name)?));
+            match plain8_paths(defs, &d.key, "self") {
+                Some(paths) if !paths.is_empty() => {
+                    out.push_str("            w.write_words(&[\n");
+                    for p in paths {
+                        let _ = writeln!(out, "                {p}.to_le_bytes(),");
+                    }
+                    out.push_str("            ]);\n");
+                }
+                _ => {
+                    for f in &d.fields {
+                        let _ = writeln!(out, "            {}", write_field(f, &ident(&f.name)?));
+                    }
+                }
             }
             out.push_str("        }\n");
             out.push_str(

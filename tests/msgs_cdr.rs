@@ -2,8 +2,10 @@
 //! and the MCAP schema text.
 
 use polypack::geometry::{self, Support};
-use polypack::msgs::foxglove_msgs::{LinePrimitive, ModelPrimitive, SceneUpdate};
-use polypack::msgs::geometry_msgs::Point;
+use polypack::msgs::foxglove_msgs::{
+    Color, CylinderPrimitive, LinePrimitive, ModelPrimitive, SceneEntity, SceneUpdate,
+};
+use polypack::msgs::geometry_msgs::{Point, Pose, Quaternion, Vector3};
 use polypack::msgs::polypack_msgs::{Descriptors, Particle, ParticleBatch, RunStatus};
 use polypack::msgs::{CdrError, RosMessage};
 use proptest::prelude::*;
@@ -58,6 +60,69 @@ fn particle_batch_bytes_are_pinned() {
     assert_eq!(expected.len(), 4 + 72);
     assert_eq!(batch.encode(), expected);
     assert_eq!(ParticleBatch::decode(&expected), Ok(batch));
+}
+
+/// A cylinder from its 16 `float64` fields in CDR order.
+fn cylinder(v: [f64; 16]) -> CylinderPrimitive {
+    CylinderPrimitive {
+        pose: Pose {
+            position: Point {
+                x: v[0],
+                y: v[1],
+                z: v[2],
+            },
+            orientation: Quaternion {
+                x: v[3],
+                y: v[4],
+                z: v[5],
+                w: v[6],
+            },
+        },
+        size: Vector3 {
+            x: v[7],
+            y: v[8],
+            z: v[9],
+        },
+        bottom_scale: v[10],
+        top_scale: v[11],
+        color: Color {
+            r: v[12],
+            g: v[13],
+            b: v[14],
+            a: v[15],
+        },
+    }
+}
+
+/// The generated writer of an all-`float64` message aligns once and writes the fields back to
+/// back: here the cylinder's sequence count ends at 4 mod 8, so 4 bytes of padding come first.
+#[test]
+fn cylinder_bytes_are_pinned_after_padding() {
+    let values: [f64; 16] = std::array::from_fn(|i| i as f64 + 0.5);
+    let entity = SceneEntity {
+        frame_id: "abcde".into(),
+        cylinders: vec![cylinder(values)],
+        ..Default::default()
+    };
+    let mut expected = vec![0x00, 0x01, 0x00, 0x00];
+    expected.extend([0; 8]); // timestamp: sec, nanosec (0..8)
+    expected.extend([6, 0, 0, 0]); // frame_id: length with NUL (8..12)
+    expected.extend(b"abcde\0"); // (12..18)
+    expected.extend([0; 2]); // padding to 20
+    expected.extend([1, 0, 0, 0, 0]); // id "" (20..25)
+    expected.extend([0; 3]); // padding to 28
+    expected.extend([0; 8]); // lifetime (28..36)
+    expected.push(0); // frame_locked (36)
+    expected.extend([0; 3]); // padding to 40
+    expected.extend([0; 16]); // metadata, arrows, cubes, spheres: empty (40..56)
+    expected.extend([1, 0, 0, 0]); // one cylinder (56..60)
+    expected.extend([0; 4]); // padding to 64
+    for v in values {
+        expected.extend(v.to_le_bytes()); // (64..192)
+    }
+    expected.extend([0; 16]); // lines, triangles, texts, models: empty (192..208)
+    assert_eq!(entity.encode(), expected);
+    assert_eq!(SceneEntity::decode(&expected), Ok(entity));
 }
 
 #[test]
@@ -295,6 +360,18 @@ fn line() -> impl Strategy<Value = LinePrimitive> {
         })
 }
 
+fn entity() -> impl Strategy<Value = SceneEntity> {
+    (
+        ".{0,9}",
+        prop::collection::vec(prop::array::uniform16(-1e3..1e3f64), 0..4),
+    )
+        .prop_map(|(frame_id, cylinders)| SceneEntity {
+            frame_id,
+            cylinders: cylinders.into_iter().map(cylinder).collect(),
+            ..Default::default()
+        })
+}
+
 fn round_trip<M: RosMessage + PartialEq + std::fmt::Debug>(m: &M) {
     let bytes = m.encode();
     assert_eq!(M::decode(&bytes).as_ref(), Ok(m));
@@ -315,6 +392,9 @@ proptest! {
 
     #[test]
     fn descriptors_round_trip(d in descriptors()) { round_trip(&d); }
+
+    #[test]
+    fn entity_round_trips(e in entity()) { round_trip(&e); }
 
     #[test]
     fn line_round_trips(l in line()) { round_trip(&l); }

@@ -151,6 +151,14 @@ impl<'a> CdrWriter<'a> {
     write_num!(write_u8: u8, write_i8: i8, write_u16: u16, write_i16: i16, write_u32: u32,
         write_i32: i32, write_u64: u64, write_i64: i64, write_f32: f32, write_f64: f64);
 
+    /// Appends 8-byte values (already little-endian) back to back after one alignment to 8:
+    /// the CDR of consecutive `float64`, `int64` and `uint64` fields, which never need padding
+    /// between them.
+    pub fn write_words(&mut self, words: &[[u8; 8]]) {
+        self.align(8);
+        self.buf.extend_from_slice(words.as_flattened());
+    }
+
     /// Appends a `bool` as one byte, 0 or 1.
     pub fn write_bool(&mut self, v: bool) {
         self.buf.push(u8::from(v));
