@@ -282,10 +282,15 @@ struct ChunkIndex {
     uncompressed: u64,
 }
 
+/// Bytes written between two requests to the kernel to start writing them to disk.
+const WRITEBACK_BYTES: u64 = 8 << 20;
+
 /// The file under the writer: position and CRCs of everything written.
 struct Out {
     file: BufWriter<File>,
     pos: u64,
+    /// Where the bytes not yet handed to [`Out::start_writeback`] begin.
+    unsynced: u64,
     /// CRC of every byte from the start of the file.
     data_crc: crc32fast::Hasher,
     /// CRC of every byte from the start of the summary (started when it starts).
@@ -300,6 +305,39 @@ impl Out {
             Some(h) => h.update(bytes),
             None => self.data_crc.update(bytes),
         }
+        Ok(())
+    }
+
+    /// Once [`WRITEBACK_BYTES`] have been written since the last time, hands them to the
+    /// operating system and asks it to start writing them to disk without waiting (Linux
+    /// `sync_file_range`), so that dirty pages do not pile up for the final sync: closing a
+    /// large recording then waits only for its last few megabytes. The request is advice; if
+    /// the kernel refuses it, the final sync does the work.
+    fn start_writeback(&mut self) -> io::Result<()> {
+        if self.pos - self.unsynced < WRITEBACK_BYTES {
+            return Ok(());
+        }
+        self.file.flush()?;
+        #[cfg(target_os = "linux")]
+        {
+            use std::os::fd::AsRawFd;
+            let fd = self.file.get_ref().as_raw_fd();
+            let (start, len) = (self.unsynced, self.pos - self.unsynced);
+            // SAFETY: `fd` is the open descriptor of the borrowed file; the call only reads its
+            // arguments and touches no memory of this process.
+            let r = unsafe {
+                libc::sync_file_range(
+                    fd,
+                    start.try_into().unwrap_or(0),
+                    len.try_into().unwrap_or(0),
+                    libc::SYNC_FILE_RANGE_WRITE,
+                )
+            };
+            if r != 0 {
+                tracing::debug!(error = %io::Error::last_os_error(), "sync_file_range refused");
+            }
+        }
+        self.unsynced = self.pos;
         Ok(())
     }
 }
@@ -359,6 +397,7 @@ impl McapWriter {
             out: Out {
                 file: BufWriter::with_capacity(1 << 16, file),
                 pos: 0,
+                unsynced: 0,
                 data_crc: crc32fast::Hasher::new(),
                 summary_crc: None,
             },
@@ -594,7 +633,7 @@ impl McapWriter {
         self.written.1 += self.out.pos - start;
         self.spare.push((e.uncompressed, e.compressed));
         self.spare_bytes.push(e.bytes);
-        Ok(())
+        self.out.start_writeback()
     }
 
     /// Closes the open chunk, writes every chunk handed over so far and hands the bytes to
@@ -911,6 +950,54 @@ mod tests {
             let e = w.finish().unwrap_err();
             assert!(e.to_string().contains("failed earlier"), "{threads}: {e}");
         }
+    }
+
+    /// A file of a few times [`WRITEBACK_BYTES`] asks for writeback as it grows (the buffered
+    /// bytes are handed over first) and still reads back whole.
+    #[test]
+    fn writeback_requests_keep_the_file_whole() {
+        let file = tempfile::tempfile().unwrap();
+        let options = WriterOptions {
+            zstd_level: -1,
+            threads: 2,
+            chunk_bytes: 1 << 20,
+        };
+        let mut w = McapWriter::create(file, "ros2", "test", options).unwrap();
+        let c = w.add_channel(0, "/c", "raw", &BTreeMap::new()).unwrap();
+        // Incompressible payloads (a xorshift stream), 64 KiB each: 24 MiB in all.
+        let mut x = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut expected = Vec::new();
+        for i in 0..384u32 {
+            let data: Vec<u8> = (0..1 << 13)
+                .flat_map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    x.to_le_bytes()
+                })
+                .collect();
+            let header = Header {
+                channel: c,
+                sequence: i,
+                log_time: u64::from(i),
+                publish_time: u64::from(i),
+            };
+            w.write(header, &data).unwrap();
+            expected.push(data);
+        }
+        w.flush().unwrap();
+        assert!(w.out.unsynced >= 2 * WRITEBACK_BYTES, "{}", w.out.unsynced);
+        assert!(w.out.pos - w.out.unsynced < WRITEBACK_BYTES + (2 << 20));
+        let mut file = w.finish().unwrap();
+        let mut bytes = Vec::new();
+        io::Seek::rewind(&mut file).unwrap();
+        io::Read::read_to_end(&mut file, &mut bytes).unwrap();
+        assert!(validated_records(&bytes).unwrap() > 384);
+        let read: Vec<Vec<u8>> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| m.unwrap().data.into_owned())
+            .collect();
+        assert!(read == expected);
     }
 
     #[test]
