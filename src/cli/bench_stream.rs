@@ -369,6 +369,8 @@ fn zenoh_pair(
 /// other messages.
 struct Timed<S> {
     inner: S,
+    /// Discs of a whole run: the batch that ends with the last of them is the run's last.
+    run_discs: u64,
     batches: AtomicU64,
     discs: AtomicU64,
     encode_ns: AtomicU64,
@@ -380,9 +382,10 @@ struct Timed<S> {
 }
 
 impl<S: Sink> Timed<S> {
-    fn new(inner: S) -> Self {
+    fn new(inner: S, run_discs: u64) -> Self {
         Self {
             inner,
+            run_discs,
             batches: AtomicU64::new(0),
             discs: AtomicU64::new(0),
             encode_ns: AtomicU64::new(0),
@@ -395,7 +398,8 @@ impl<S: Sink> Timed<S> {
     }
 
     /// When the last batch was handed over, ns since the Unix epoch, and the CPU time of the
-    /// process then ([`process_cpu_ns`]).
+    /// process then ([`process_cpu_ns`], read at the run's last batch only: reading it costs
+    /// about as much as a batch's publication).
     fn last_batch(&self) -> (u64, u64) {
         (
             self.last_batch_ns.load(Ordering::Relaxed),
@@ -444,8 +448,10 @@ impl<S: Sink> Sink for Timed<S> {
             self.encode_ns.fetch_add(encoded, Ordering::Relaxed);
             self.batch_send_ns.fetch_add(sent, Ordering::Relaxed);
             self.last_batch_ns.store(now_ns(), Ordering::Relaxed);
-            self.last_batch_cpu_ns
-                .store(process_cpu_ns(), Ordering::Relaxed);
+            if u64::from(b.first_id) + b.particles.len() as u64 == self.run_discs {
+                self.last_batch_cpu_ns
+                    .store(process_cpu_ns(), Ordering::Relaxed);
+            }
         } else {
             self.others.fetch_add(1, Ordering::Relaxed);
             self.other_ns.fetch_add(encoded + sent, Ordering::Relaxed);
@@ -493,8 +499,8 @@ fn zenoh(c: &Common) -> anyhow::Result<()> {
     let n = first.psd.n_particles();
     let rt = super::tool::runtime()?;
     let (z, sub) = zenoh_pair(&rt, n, c.repeat)?;
-    let streamed = Arc::new(Timed::new(z));
-    let bare = Arc::new(Timed::new(Discard));
+    let streamed = Arc::new(Timed::new(z, n));
+    let bare = Arc::new(Timed::new(Discard, n));
     let mut t: [Vec<f64>; 3] = Default::default();
     let mut cpu: [Vec<f64>; 3] = Default::default();
     let (mut ratios, mut cpu_ratios) = (Vec::new(), Vec::new());
