@@ -771,6 +771,25 @@ mod tests {
     /// (channel, sequence, log time, payload) of the messages [`session`] writes.
     type Expected = Vec<(u16, u32, u64, Vec<u8>)>;
 
+    /// A writer into a temporary file.
+    fn temp_writer(zstd_level: i32, threads: u32, chunk_bytes: usize) -> McapWriter {
+        let options = WriterOptions {
+            zstd_level,
+            threads,
+            chunk_bytes,
+        };
+        McapWriter::create(tempfile::tempfile().unwrap(), "ros2", "test", options).unwrap()
+    }
+
+    /// The finished file's bytes.
+    fn finished_bytes(w: McapWriter) -> Vec<u8> {
+        let mut file = w.finish().unwrap();
+        let mut bytes = Vec::new();
+        io::Seek::rewind(&mut file).unwrap();
+        io::Read::read_to_end(&mut file, &mut bytes).unwrap();
+        bytes
+    }
+
     fn payload(i: u32) -> Vec<u8> {
         (0..(i * 37 % 300)).map(|k| (k * 7 + i) as u8).collect()
     }
@@ -778,13 +797,7 @@ mod tests {
     /// Writes 600 messages on three channels (one schemaless, one with metadata), every third
     /// payload encoded later, flushing now and then, into a file of `threads` workers.
     fn session(threads: u32, chunk_bytes: usize) -> (Vec<u8>, Expected) {
-        let file = tempfile::tempfile().unwrap();
-        let options = WriterOptions {
-            zstd_level: 1,
-            threads,
-            chunk_bytes,
-        };
-        let mut w = McapWriter::create(file, "ros2", "test", options).unwrap();
+        let mut w = temp_writer(1, threads, chunk_bytes);
         let s = w.add_schema("pkg/msg/A", "ros2msg", b"int32 a").unwrap();
         let meta = BTreeMap::from([("k".to_string(), "v".to_string())]);
         let ids = [
@@ -815,11 +828,7 @@ mod tests {
             }
             expected.push((c, i, t, data));
         }
-        let mut file = w.finish().unwrap();
-        let mut bytes = Vec::new();
-        io::Seek::rewind(&mut file).unwrap();
-        io::Read::read_to_end(&mut file, &mut bytes).unwrap();
-        (bytes, expected)
+        (finished_bytes(w), expected)
     }
 
     /// Reads `bytes` with the sans-io reader checking every CRC; returns the records read.
@@ -925,13 +934,7 @@ mod tests {
     #[test]
     fn a_failed_payload_fails_the_file_for_good() {
         for threads in [0, 2] {
-            let options = WriterOptions {
-                zstd_level: 1,
-                threads,
-                chunk_bytes: 1000,
-            };
-            let file = tempfile::tempfile().unwrap();
-            let mut w = McapWriter::create(file, "ros2", "test", options).unwrap();
+            let mut w = temp_writer(1, threads, 1000);
             let c = w.add_channel(0, "/c", "raw", &BTreeMap::new()).unwrap();
             let header = Header {
                 channel: c,
@@ -956,13 +959,7 @@ mod tests {
     /// bytes are handed over first) and still reads back whole.
     #[test]
     fn writeback_requests_keep_the_file_whole() {
-        let file = tempfile::tempfile().unwrap();
-        let options = WriterOptions {
-            zstd_level: -1,
-            threads: 2,
-            chunk_bytes: 1 << 20,
-        };
-        let mut w = McapWriter::create(file, "ros2", "test", options).unwrap();
+        let mut w = temp_writer(-1, 2, 1 << 20);
         let c = w.add_channel(0, "/c", "raw", &BTreeMap::new()).unwrap();
         // Incompressible payloads (a xorshift stream), 64 KiB each: 24 MiB in all.
         let mut x = 0x9E37_79B9_7F4A_7C15_u64;
@@ -988,10 +985,7 @@ mod tests {
         w.flush().unwrap();
         assert!(w.out.unsynced >= 2 * WRITEBACK_BYTES, "{}", w.out.unsynced);
         assert!(w.out.pos - w.out.unsynced < WRITEBACK_BYTES + (2 << 20));
-        let mut file = w.finish().unwrap();
-        let mut bytes = Vec::new();
-        io::Seek::rewind(&mut file).unwrap();
-        io::Read::read_to_end(&mut file, &mut bytes).unwrap();
+        let bytes = finished_bytes(w);
         assert!(validated_records(&bytes).unwrap() > 384);
         let read: Vec<Vec<u8>> = mcap::MessageStream::new(&bytes)
             .unwrap()
@@ -1002,18 +996,9 @@ mod tests {
 
     #[test]
     fn a_file_without_messages_is_valid() {
-        let file = tempfile::tempfile().unwrap();
-        let options = WriterOptions {
-            zstd_level: -1,
-            threads: 1,
-            chunk_bytes: 1 << 20,
-        };
-        let mut w = McapWriter::create(file, "ros2", "test", options).unwrap();
+        let mut w = temp_writer(-1, 1, 1 << 20);
         w.flush().unwrap();
-        let mut file = w.finish().unwrap();
-        let mut bytes = Vec::new();
-        io::Seek::rewind(&mut file).unwrap();
-        io::Read::read_to_end(&mut file, &mut bytes).unwrap();
+        let bytes = finished_bytes(w);
         // Magic, header, data end, statistics, one summary offset, footer, magic.
         assert_eq!(validated_records(&bytes).unwrap(), 5);
         let stats = mcap::Summary::read(&bytes).unwrap().unwrap().stats.unwrap();
