@@ -428,8 +428,7 @@ impl Potential {
             let (r_lo, r_hi) = (self.r_min, self.r_max);
             let excluded = &mut self.pairs[slot as usize].excluded;
             pairs::exclude_blocker(excluded, (da, db, &frame), e.disc, r_lo, r_hi);
-            let floor_key = da.y.max(db.y);
-            return rekey(Self::key_in(excluded, floor_key, Some(frame), lo, hi));
+            return rekey(Self::key_in(excluded, (da, db, Some(frame)), lo, hi));
         }
         Outcome::Site(site)
     }
@@ -451,18 +450,19 @@ impl Potential {
     fn bin_key(&self, slot: u32, lo: f64, hi: f64) -> Option<u64> {
         let p = &self.pairs[slot as usize];
         let (a, b) = self.pair_discs(p);
-        Self::key_in(&p.excluded, a.y.max(b.y), PairFrame::new(a, b), lo, hi)
+        Self::key_in(&p.excluded, (a, b, PairFrame::new(a, b)), lo, hi)
     }
 
-    /// [`Potential::bin_key`] from the pair's exclusions, its higher centre's height and its
-    /// frame: a stable site lies above both centres.
+    /// [`Potential::bin_key`] from the pair's exclusions, its discs and their frame
+    /// (`PairFrame::new(a, b)`, which the caller may already have).
     fn key_in(
         excluded: &Excluded,
-        floor_key: f64,
-        frame: Option<PairFrame>,
+        (a, b, frame): (Disc, Disc, Option<PairFrame>),
         lo: f64,
         hi: f64,
     ) -> Option<u64> {
+        // A stable site lies above both centres.
+        let floor_key = a.y.max(b.y);
         let mut key = f64::INFINITY;
         for r in excluded.allowed_starts(lo, hi) {
             let site = frame.and_then(|f| f.site(r));
@@ -596,14 +596,14 @@ impl Potential {
             }
         };
         let p = &self.pairs[slot as usize];
-        let (gen, frame, floor_key) = (p.gen, PairFrame::new(a, b), a.y.max(b.y));
+        let (gen, frame) = (p.gen, PairFrame::new(a, b));
         // Bins wholly outside [first, last] have no allowed radius.
         for bin in self
             .bins
             .iter_mut()
             .filter(|b| b.hi >= first && b.lo <= last)
         {
-            if let Some(key) = Self::key_in(&p.excluded, floor_key, frame, bin.lo, bin.hi) {
+            if let Some(key) = Self::key_in(&p.excluded, (a, b, frame), bin.lo, bin.hi) {
                 bin.heap.push(Reverse(Entry2 { key, slot, gen }));
             }
         }

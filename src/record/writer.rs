@@ -323,6 +323,8 @@ impl Out {
             use std::os::fd::AsRawFd;
             let fd = self.file.get_ref().as_raw_fd();
             let (start, len) = (self.unsynced, self.pos - self.unsynced);
+            // An offset past `off64_t` cannot occur (files stay far below 2^63 bytes); a length
+            // of 0 would ask for everything from `start` to the end of the file.
             // SAFETY: `fd` is the open descriptor of the borrowed file; the call only reads its
             // arguments and touches no memory of this process.
             let r = unsafe {
