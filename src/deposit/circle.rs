@@ -47,6 +47,12 @@ impl PairFrame {
         })
     }
 
+    /// The smallest radius with a site: a disc of this radius would touch both discs on the
+    /// line between their centres (negative when they overlap).
+    pub fn existence_radius(&self) -> f64 {
+        0.5 * (self.d - self.left.r - self.right_r)
+    }
+
     /// The site for a disc of radius `r`, as [`pair_site`].
     pub fn site(&self, r: f64) -> Option<[f64; 2]> {
         let a = self.left;

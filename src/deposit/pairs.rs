@@ -210,12 +210,16 @@ pub fn exclude_blocker(
     r_lo: f64,
     r_hi: f64,
 ) {
-    let mut splits = Radii::new();
+    // Below the existence radius there is no site, which counts as blocked: with that radius
+    // among the splits, every stretch above it has a site throughout, and the overlap does not
+    // change between tangencies, so the probes decide the whole stretch (without it, a stretch
+    // across it is never excluded, and the same blocker is found again at every search).
+    let mut splits: Radii = smallvec::smallvec![frame.existence_radius()];
     if tangency_splits(a, b, c, &mut splits).is_none() {
         return;
     }
     exclude_where(ex, &mut splits, r_lo, r_hi, |r| {
-        frame.site(r).is_some_and(|p| {
+        frame.site(r).is_none_or(|p| {
             let big = c.r + r;
             (p[0] - c.x).powi(2) + (p[1] - c.y).powi(2) < big * big
         })
@@ -260,6 +264,22 @@ mod tests {
         );
     }
 
+    /// A disc sitting in the slot between two others blocks their site at every radius for
+    /// which it exists: the whole range is excluded, although no site exists below the
+    /// existence radius (0.5 here), where the probes of the lowest stretch also fall.
+    #[test]
+    fn blocker_in_the_slot_excludes_across_the_existence_radius() {
+        let disc = |x, y, r| Disc { x, y, r };
+        let (a, b) = (disc(0.0, 0.0, 0.5), disc(2.0, 0.0, 0.5));
+        let c = disc(1.0, 0.3, 0.2);
+        let frame = PairFrame::new(a, b).unwrap();
+        let mut ex = Excluded::default();
+        exclude_blocker(&mut ex, (a, b, &frame), c, 0.1, 2.0);
+        for r in [0.3, 0.51, 1.0, 1.99] {
+            assert!(ex.contains(r), "r = {r} not excluded: {ex:?}");
+        }
+    }
+
     fn disc() -> impl Strategy<Value = Disc> {
         (-1.5f64..1.5, 0.0f64..1.5, 0.02f64..0.5).prop_map(|(x, y, r)| Disc { x, y, r })
     }
@@ -283,7 +303,7 @@ mod tests {
             }
         }
 
-        /// A blocker's exclusion never removes a radius at which it does not overlap the site.
+        /// A blocker's exclusion removes exactly the radii at which it overlaps the site.
         #[test]
         fn blocker_exclusion_is_exact(a in disc(), b in disc(), c in disc()) {
             prop_assume!(separate(a, b) && separate(a, c) && separate(b, c));
@@ -299,6 +319,11 @@ mod tests {
                     let gap = (p[0] - c.x).hypot(p[1] - c.y) - (c.r + r);
                     if gap >= 0.0 {
                         prop_assert!(!ex.contains(r), "free at r = {r} but excluded");
+                    }
+                    // A clear overlap is excluded (the stretches between tangency radii are
+                    // whole), unless the centres are collinear (no tangency is computed).
+                    if gap < -1e-6 && tangency_splits(a, b, c, &mut Radii::new()).is_some() {
+                        prop_assert!(ex.contains(r), "blocked at r = {r} but not excluded");
                     }
                 }
             }
