@@ -50,14 +50,13 @@ const MAX_BINS: usize = 64;
 /// Dead floor stretches looked at (leftwards) for one floor point.
 const DEAD_SCAN: usize = 8;
 /// Placements between two purges of dead heap entries.
-const PURGE_EVERY: usize = 4096;
+const PURGE_EVERY: usize = 256;
 
 #[derive(Debug)]
 struct Pair {
     j: u32,
     k: u32,
     shift: i8,
-    gen: u32,
     live: bool,
     excluded: Excluded,
 }
@@ -177,6 +176,10 @@ pub struct Potential {
     bounded: Bounded,
     bins: Vec<Bin>,
     pairs: Vec<Pair>,
+    /// Generation of each pair slot, bumped when its pair dies: a queue entry of another
+    /// generation is stale. Kept apart from the pairs so that discarding stale entries reads
+    /// 4 bytes per slot, not a whole pair.
+    gens: Vec<u32>,
     free_slots: Vec<u32>,
     since_purge: usize,
 }
@@ -231,6 +234,7 @@ impl Potential {
             bounded: HashMap::new(),
             bins,
             pairs: Vec::new(),
+            gens: Vec::new(),
             free_slots: Vec::new(),
             since_purge: 0,
         }
@@ -496,8 +500,7 @@ impl Potential {
                 break;
             };
             self.bins[b].pop(top);
-            let p = &self.pairs[top.slot as usize];
-            if !p.live || p.gen != top.gen {
+            if self.gens[top.slot as usize] != top.gen {
                 continue;
             }
             match self.test_pair(top.slot, r, b) {
@@ -533,7 +536,7 @@ impl Potential {
         let p = &mut self.pairs[slot as usize];
         if p.live {
             p.live = false;
-            p.gen = p.gen.wrapping_add(1);
+            self.gens[slot as usize] = self.gens[slot as usize].wrapping_add(1);
             p.excluded = Excluded::default();
             self.free_slots.push(slot);
         }
@@ -572,7 +575,6 @@ impl Potential {
             j,
             k,
             shift,
-            gen: 0,
             live: true,
             excluded: Excluded::default(),
         };
@@ -586,17 +588,17 @@ impl Potential {
         };
         let slot = match self.free_slots.pop() {
             Some(s) => {
-                p.gen = self.pairs[s as usize].gen;
                 self.pairs[s as usize] = p;
                 s
             }
             None => {
                 self.pairs.push(p);
+                self.gens.push(0);
                 (self.pairs.len() - 1) as u32
             }
         };
         let p = &self.pairs[slot as usize];
-        let (gen, frame) = (p.gen, PairFrame::new(a, b));
+        let (gen, frame) = (self.gens[slot as usize], PairFrame::new(a, b));
         // Bins wholly outside [first, last] have no allowed radius.
         for bin in self
             .bins
@@ -621,11 +623,8 @@ impl Potential {
         for s in dead {
             self.kill(s);
         }
-        let pairs = &self.pairs;
-        let current = |e: &Entry2| {
-            let p = &pairs[e.slot as usize];
-            p.live && p.gen == e.gen
-        };
+        let gens = &self.gens;
+        let current = |e: &Entry2| gens[e.slot as usize] == e.gen;
         for bin in &mut self.bins {
             bin.heap.retain(|Reverse(e)| current(e));
             bin.kept.retain(current);
