@@ -9,7 +9,7 @@
 //! so exclusion only ever prunes radii that the exact test would reject: every radius near a
 //! boundary is still tested exactly.
 
-use super::circle::{self, PairFrame};
+use super::circle::PairFrame;
 use crate::geometry::Disc;
 use smallvec::SmallVec;
 
@@ -186,17 +186,16 @@ pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64) -> Excluded {
     let r0 = 0.5 * (d - a.r - b.r);
     let mut splits: Radii = smallvec::smallvec![r0];
     stability_splits(a, b, &mut splits);
-    // The probes take the site's distances to the centres as the radii sums they equal, not
-    // as `hypot`s: a probe lies inside a stretch of constant stability, away from its ends.
+    // A contact point lies between the site and the support's centre, so it is below the site
+    // exactly when that centre is, and on the same side in x. The probes therefore test the
+    // centres instead of the contact points: a probe lies inside a stretch of constant
+    // stability, away from its ends, where the two tests agree.
     let frame = PairFrame::new(a, b);
+    let (x_lo, x_hi) = (a.x.min(b.x), a.x.max(b.x));
     exclude_where(&mut ex, &mut splits, r_lo, r_hi, |r| {
-        frame.and_then(|f| f.site(r)).is_none_or(|p| {
-            let (ca, cb) = (
-                circle::contact_point_at(p, a, a.r + r),
-                circle::contact_point_at(p, b, b.r + r),
-            );
-            !circle::is_stable_on(p, ca, cb)
-        })
+        frame
+            .and_then(|f| f.site(r))
+            .is_none_or(|p| !(a.y < p[1] && b.y < p[1] && x_lo < p[0] && p[0] < x_hi))
     });
     ex
 }
@@ -228,6 +227,7 @@ pub fn exclude_blocker(
 
 #[cfg(test)]
 mod tests {
+    use super::super::circle;
     use super::*;
     use proptest::prelude::*;
 
