@@ -53,6 +53,16 @@ impl Excluded {
         (r >= lo).then_some(r)
     }
 
+    /// The start of the first excluded interval beginning above radius `r` (`r` itself
+    /// allowed): the end of `r`'s allowed stretch; infinite when none does.
+    pub fn next_excluded(&self, r: f64) -> f64 {
+        self.0
+            .iter()
+            .map(|&(a, _)| a)
+            .find(|&a| a > r)
+            .unwrap_or(f64::INFINITY)
+    }
+
     /// Starts of the allowed stretches of `[lo, hi]`.
     pub fn allowed_starts(&self, lo: f64, hi: f64) -> impl Iterator<Item = f64> + '_ {
         let first = self.first_allowed(lo, hi);
@@ -257,6 +267,8 @@ mod tests {
         );
         assert_eq!(e.last_allowed(1.2, 2.5), None);
         assert_eq!(e.last_allowed(-2.0, 0.2), None);
+        assert!((e.next_excluded(0.75) - 1.0).abs() < 1e-6);
+        assert_eq!(e.next_excluded(3.5), f64::INFINITY);
         e.add(4.0, f64::INFINITY);
         assert_eq!(
             e.last_allowed(0.0, 10.0).map(|r| (r - 4.0).abs() < 1e-6),

@@ -449,6 +449,48 @@ impl Potential {
             == Reach::Outer
     }
 
+    /// Pair `slot`'s free, stable site for radius `r` was found unreachable: exclude the radii
+    /// above r up to its first blocker. Every front disc that may block the pair's site at some
+    /// radius is made an exclusion first, so the sites of the radii ρ in between are free of
+    /// the front at ρ, hence at r: the path of sites from r to ρ stays in the bounded face of
+    /// free space (for radius r) that holds the site at r, and the face holding the site at ρ,
+    /// for radius ρ, lies inside it (free space only shrinks as the radius grows). So those
+    /// sites are unreachable, and stay so, as obstacles only accumulate. Without this, the same
+    /// pocket is walked again at every search that meets the pair (18 times per pocket on
+    /// average at 10^5 discs, s = 0.97).
+    fn exclude_unreachable(&mut self, slot: u32, r: f64) {
+        let p = &self.pairs[slot as usize];
+        let (da, db) = self.pair_discs(p);
+        let Some(frame) = PairFrame::new(da, db) else {
+            return;
+        };
+        let (ja, kb, gap) = (p.j, p.k, 2.0 * self.r_max);
+        let mut blockers = Vec::new();
+        self.front.for_each_rect(
+            [da.x.min(db.x), da.x.max(db.x)],
+            [da.y.min(db.y), da.y.max(db.y)],
+            gap,
+            |e| {
+                let is_support = (e.id == ja && (e.disc.x - da.x).abs() < 1e-9)
+                    || (e.id == kb && (e.disc.x - db.x).abs() < 1e-9);
+                if !is_support && near(e.disc, da, gap) && near(e.disc, db, gap) {
+                    blockers.push(e.disc);
+                }
+            },
+        );
+        let (r_lo, r_hi) = (self.r_min, self.r_max);
+        let excluded = &mut self.pairs[slot as usize].excluded;
+        for c in blockers {
+            pairs::exclude_blocker(excluded, (da, db, &frame), c, r_lo, r_hi);
+        }
+        // A front disc within the overlap tolerance of the site at r leaves r excluded: the
+        // path of sites would start inside it, so nothing more is claimed.
+        if !excluded.contains(r) {
+            let end = excluded.next_excluded(r);
+            excluded.add(r, end);
+        }
+    }
+
     /// A lower bound of the site height of pair `slot` over its allowed radii in `[lo, hi]`,
     /// as a heap key; `None` if it has none there.
     fn bin_key(&self, slot: u32, lo: f64, hi: f64) -> Option<u64> {
@@ -493,6 +535,7 @@ impl Potential {
                         best = Some((site, slot));
                         break;
                     }
+                    self.exclude_unreachable(slot, r);
                     continue;
                 }
             }
