@@ -29,7 +29,8 @@
 //!   exactly (site, stability, overlap with front discs within 1e−9·d_min). Reachability (by
 //!   walking) is decided only for the lowest free, stable site found, once the next key exceeds
 //!   its height; the search stops at the first reachable one. A blocker found on the way is
-//!   turned into an excluded radius interval for that pair.
+//!   turned into an excluded radius interval for that pair, and so is an unreachable site (up
+//!   to the pair's first blocker above it: `Potential::exclude_unreachable`).
 
 use super::circle::{self, PairFrame, TOP};
 use super::floor;
