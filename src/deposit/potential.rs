@@ -150,6 +150,12 @@ fn near(a: Disc, b: Disc, gap: f64) -> bool {
     dx * dx + dy * dy < lim * lim * (1.0 + 1e-9)
 }
 
+/// Whether front entry `e` is one of a pair's own discs: disc `j` at `a` or disc `k` at `b`
+/// (the same image, not another periodic one).
+fn is_support(e: &Entry, (j, a): (u32, Disc), (k, b): (u32, Disc)) -> bool {
+    (e.id == j && (e.disc.x - a.x).abs() < 1e-9) || (e.id == k && (e.disc.x - b.x).abs() < 1e-9)
+}
+
 /// Non-negative f64 to an order-preserving integer key.
 fn key_bits(y: f64) -> u64 {
     y.max(0.0).to_bits()
@@ -420,9 +426,7 @@ impl Potential {
         self.front.any_near(site[0], site[1], r, |e| {
             let big = e.disc.r + rr - tol;
             let (dx, dy) = (e.disc.x - site[0], e.disc.y - site[1]);
-            let is_support = (e.id == ja && (e.disc.x - da.x).abs() < 1e-9)
-                || (e.id == kb && (e.disc.x - db.x).abs() < 1e-9);
-            if !is_support && dx * dx + dy * dy < big * big {
+            if !is_support(&e, (ja, da), (kb, db)) && dx * dx + dy * dy < big * big {
                 blocker = Some(e);
                 true
             } else {
@@ -472,9 +476,8 @@ impl Potential {
             [da.y.min(db.y), da.y.max(db.y)],
             gap,
             |e| {
-                let is_support = (e.id == ja && (e.disc.x - da.x).abs() < 1e-9)
-                    || (e.id == kb && (e.disc.x - db.x).abs() < 1e-9);
-                if !is_support && near(e.disc, da, gap) && near(e.disc, db, gap) {
+                let own = is_support(&e, (ja, da), (kb, db));
+                if !own && near(e.disc, da, gap) && near(e.disc, db, gap) {
                     blockers.push(e.disc);
                 }
             },
