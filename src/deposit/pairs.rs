@@ -192,15 +192,14 @@ fn exclude_where(
 /// Excluded radii of a new pair within `[r_lo, r_hi]`: where no stable site exists.
 pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64) -> Excluded {
     let mut ex = Excluded::default();
-    let d = (b.x - a.x).hypot(b.y - a.y);
-    let r0 = 0.5 * (d - a.r - b.r);
-    let mut splits: Radii = smallvec::smallvec![r0];
+    // Centres one above the other (no frame) have no site at any radius: every probe is bad.
+    let frame = PairFrame::new(a, b);
+    let mut splits: Radii = frame.map(|f| f.existence_radius()).into_iter().collect();
     stability_splits(a, b, &mut splits);
     // A contact point lies between the site and the support's centre, so it is below the site
     // exactly when that centre is, and on the same side in x. The probes therefore test the
     // centres instead of the contact points: a probe lies inside a stretch of constant
     // stability, away from its ends, where the two tests agree.
-    let frame = PairFrame::new(a, b);
     let (x_lo, x_hi) = (a.x.min(b.x), a.x.max(b.x));
     exclude_where(&mut ex, &mut splits, r_lo, r_hi, |r| {
         frame
