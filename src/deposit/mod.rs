@@ -95,7 +95,7 @@ pub enum DepositError {
 }
 
 enum Engine {
-    Random(RandomFall),
+    Random(Box<RandomFall>),
     Potential(Box<Potential>),
 }
 
@@ -143,7 +143,7 @@ impl Deposition {
         let r_max = 0.5 * diameters.iter().copied().fold(0.0, f64::max);
         let r_min = 0.5 * diameters.iter().copied().fold(f64::INFINITY, f64::min);
         let engine = match protocol {
-            Protocol::Random => Engine::Random(RandomFall::new(width, &diameters)),
+            Protocol::Random => Engine::Random(Box::new(RandomFall::new(width, &diameters))),
             Protocol::Potential => Engine::Potential(Box::new(Potential::new(
                 width,
                 r_min.min(r_max).max(f64::MIN_POSITIVE),

@@ -9,7 +9,8 @@
 //!
 //! Search: discs live in a [`CoverGrid`]; a fall scans the strip under the disc from the local
 //! top down, a roll searches its arc chunk by chunk in travel order and stops at the first
-//! chunk holding the best contact. Exact ties: a fall takes the higher centre, then the left
+//! chunk holding the best contact, whose listing also gives every disc touching the
+//! rolling disc where it stops. Exact ties: a fall takes the higher centre, then the left
 //! one; a roll the smaller id, a disc before the floor.
 
 use super::circle::{self, Turn};
@@ -59,6 +60,10 @@ pub struct RandomFall {
     touching: Vec<(Entry, Option<f64>)>,
     /// Scratch list of the contact points of `touching`.
     contacts: Vec<[f64; 2]>,
+    /// Every image the last chunk query of a roll reported. Its rectangle holds the chunk's arc
+    /// widened by the rolling disc's radius plus `margin`, so these are a superset of the discs
+    /// touching the rolling disc anywhere on that arc, hence at the contact the roll ends on.
+    seen: Vec<Entry>,
     wedged: u64,
 }
 
@@ -157,6 +162,7 @@ impl RandomFall {
             margin: 1e-8 * d_max,
             touching: Vec::new(),
             contacts: Vec::new(),
+            seen: Vec::new(),
             wedged: 0,
         }
     }
@@ -338,8 +344,11 @@ impl RandomFall {
                 [u[0] * rot[0] - u[1] * rot[1], u[0] * rot[1] + u[1] * rot[0]]
             };
             let b = chunk_box(c, big, u, v);
+            let seen = &mut self.seen;
+            seen.clear();
             self.grid
                 .for_each_in_rect([b[0] - m, b[1] + m], [b[2] - m, b[3] + m], |e| {
+                    seen.push(e);
                     if same(&e, &on) {
                         return;
                     }
@@ -407,7 +416,8 @@ impl RandomFall {
         }
     }
 
-    /// The disc touches `on` and `k` at `q` (and possibly more discs there): rest on a stable
+    /// The disc touches `on` and `k` at `q` (and possibly more discs there, all among the
+    /// images in `seen`: q lies on the arc of the roll's last chunk query): rest on a stable
     /// pair of its contacts, or pivot by the SPEC's rule and keep rolling.
     fn settle(
         &mut self,
@@ -420,25 +430,25 @@ impl RandomFall {
         let touching = &mut self.touching;
         touching.clear();
         touching.extend([(on, None), (k, None)]);
-        let m = r + self.margin;
-        self.grid
-            .for_each_in_rect([q[0] - m, q[0] + m], [q[1] - m, q[1] + m], |e| {
-                let big = e.disc.r + r;
-                let (dx, dy) = (e.disc.x - q[0], e.disc.y - q[1]);
-                // Far from touching (beyond rounding): skip the exact test.
-                let d2 = dx * dx + dy * dy;
-                if !(d2 < (big * (1.0 + 2e-9)).powi(2) && d2 > (big * (1.0 - 2e-9)).powi(2)) {
-                    return;
+        for &e in &self.seen {
+            let big = e.disc.r + r;
+            let (dx, dy) = (e.disc.x - q[0], e.disc.y - q[1]);
+            // Far from touching (beyond rounding): skip the exact test.
+            let d2 = dx * dx + dy * dy;
+            if !(d2 < (big * (1.0 + 2e-9)).powi(2) && d2 > (big * (1.0 - 2e-9)).powi(2)) {
+                continue;
+            }
+            let d = dx.hypot(dy);
+            if (d - big).abs() <= 1e-9 * big {
+                match touching.iter_mut().find(|t| same(&t.0, &e)) {
+                    Some(t) => t.1 = Some(d),
+                    None => touching.push((e, Some(d))),
                 }
-                let d = dx.hypot(dy);
-                if (d - big).abs() <= 1e-9 * big {
-                    match touching.iter_mut().find(|t| same(&t.0, &e)) {
-                        Some(t) => t.1 = Some(d),
-                        None => touching.push((e, Some(d))),
-                    }
-                }
-            });
-        touching[2..].sort_by_key(|t| t.0.id);
+            }
+        }
+        // Images of one disc (a box narrower than a few discs) in x order, whatever order the
+        // query reported them in.
+        touching[2..].sort_by(|a, b| a.0.id.cmp(&b.0.id).then(a.0.disc.x.total_cmp(&b.0.disc.x)));
         let touching = &self.touching;
         self.contacts.clear();
         self.contacts.extend(touching.iter().map(|&(e, d)| match d {
