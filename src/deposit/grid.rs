@@ -21,6 +21,19 @@ pub struct Entry {
     pub disc: Disc,
 }
 
+impl Entry {
+    /// Whether this is disc `id` in the image at `at` (its x within 1e-9; another periodic
+    /// image lies a box width away).
+    pub fn is_image(&self, id: u32, at: &Disc) -> bool {
+        self.id == id && (self.disc.x - at.x).abs() < 1e-9
+    }
+
+    /// Whether this and `other` are the same image of the same disc.
+    pub fn same_image(&self, other: &Entry) -> bool {
+        self.is_image(other.id, &other.disc)
+    }
+}
+
 /// Discs with radii up to `r_max` in cells `cw` wide, `ncols` across the box.
 #[derive(Debug)]
 pub struct Grid {

@@ -153,7 +153,7 @@ fn near(a: Disc, b: Disc, gap: f64) -> bool {
 /// Whether front entry `e` is one of a pair's own discs: disc `j` at `a` or disc `k` at `b`
 /// (the same image, not another periodic one).
 fn is_support(e: &Entry, (j, a): (u32, Disc), (k, b): (u32, Disc)) -> bool {
-    (e.id == j && (e.disc.x - a.x).abs() < 1e-9) || (e.id == k && (e.disc.x - b.x).abs() < 1e-9)
+    e.is_image(j, &a) || e.is_image(k, &b)
 }
 
 /// Non-negative f64 to an order-preserving integer key.
@@ -699,7 +699,7 @@ impl Potential {
         }
         let mut covered = Vec::new();
         self.front.for_each_near(disc.x, disc.y, big + r, |e| {
-            if e.id == m && (e.disc.x - disc.x).abs() < 1e-9 {
+            if e.is_image(m, &disc) {
                 return;
             }
             let o = [e.disc.x, e.disc.y];

@@ -83,10 +83,6 @@ enum Motion {
     },
 }
 
-fn same(a: &Entry, b: &Entry) -> bool {
-    a.id == b.id && (a.disc.x - b.disc.x).abs() < 1e-9
-}
-
 /// Diamond angle of the direction `v`: a trigonometry-free stand-in for its polar angle in
 /// `[0, 4)` (0 along +x, 1 along +y, …), increasing counter-clockwise.
 fn diamond(v: [f64; 2]) -> f64 {
@@ -191,7 +187,7 @@ impl RandomFall {
                 let Some(e) = e else {
                     return best.is_some_and(|(_, y)| y > bound + r + m);
                 };
-                if skip.is_some_and(|s| same(&s, &e)) {
+                if skip.is_some_and(|s| s.same_image(&e)) {
                     return false;
                 }
                 let big = e.disc.r + r;
@@ -349,7 +345,7 @@ impl RandomFall {
             self.grid
                 .for_each_in_rect([b[0] - m, b[1] + m], [b[2] - m, b[3] + m], |e| {
                     seen.push(e);
-                    if same(&e, &on) {
+                    if e.same_image(&on) {
                         return;
                     }
                     let (o, big_o) = ([e.disc.x, e.disc.y], e.disc.r + r);
@@ -440,7 +436,7 @@ impl RandomFall {
             }
             let d = dx.hypot(dy);
             if (d - big).abs() <= 1e-9 * big {
-                match touching.iter_mut().find(|t| same(&t.0, &e)) {
+                match touching.iter_mut().find(|t| t.0.same_image(&e)) {
                     Some(t) => t.1 = Some(d),
                     None => touching.push((e, Some(d))),
                 }
@@ -486,7 +482,7 @@ impl RandomFall {
         let t_ps = diamond([(q[0] - pc[0]) / pbig, (q[1] - pc[1]) / pbig]);
         let blocker = touching.iter().map(|t| &t.0).find(|o| {
             let (oc, big_o) = ([o.disc.x, o.disc.y], o.disc.r + r);
-            !same(o, &pivot)
+            !o.same_image(&pivot)
                 && circle::entry_direction(pc, pbig, oc, big_o, turn).is_some_and(|w| {
                     let p = (diamond(w) - t_ps).abs();
                     p <= PSEUDO_TOL || p >= 4.0 - PSEUDO_TOL

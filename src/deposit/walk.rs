@@ -70,10 +70,6 @@ pub struct Walker<'a> {
     bounded: Option<&'a Bounded>,
 }
 
-fn same(e: &Entry, id: u32, d: &Disc) -> bool {
-    e.id == id && (e.disc.x - d.x).abs() < 1e-9
-}
-
 impl<'a> Walker<'a> {
     /// A walker for a disc of radius `r` among the discs of `grid` (box width `width`, largest
     /// disc radius `r_max`).
@@ -119,7 +115,7 @@ impl<'a> Walker<'a> {
             .grid
             .any_rect([p[0], p[0]], [p[1], self.grid.top()], r, |e| {
                 if let Some((id, d)) = own {
-                    if same(&e, id, &d) {
+                    if e.is_image(id, &d) {
                         return false;
                     }
                 }
@@ -226,7 +222,7 @@ impl<'a> Walker<'a> {
                     let mut best = f64::INFINITY;
                     let mut next: Option<(Option<Entry>, f64)> = None;
                     self.grid.for_each_near(c[0], c[1], big + r, |e| {
-                        if same(&e, id, &disc) {
+                        if e.is_image(id, &disc) {
                             return;
                         }
                         let o = [e.disc.x, e.disc.y];
