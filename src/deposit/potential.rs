@@ -171,7 +171,10 @@ pub struct Potential {
     discs: Vec<Disc>,
     in_front: Vec<bool>,
     front: Grid,
-    floor_open: bool,
+    /// Smallest radius found with no free, reachable floor: none for it or any larger radius
+    /// ever again (free reachable floor only shrinks with the radius and with time). The floor
+    /// is shut for good once this is `r_min`.
+    floor_shut: f64,
     /// Floor stretches found unreachable: `(key_bits(from), radius bits) → to`, unreachable
     /// for that radius and every larger one. A stretch is dropped when one holding it at a
     /// radius as small or smaller comes, and not added when one is known.
@@ -234,7 +237,7 @@ impl Potential {
             discs: Vec::new(),
             in_front: Vec::new(),
             front: Grid::new(width, r_max),
-            floor_open: true,
+            floor_shut: f64::INFINITY,
             dead_floor: BTreeMap::new(),
             dead_floor_wrapping: 0,
             floor_reach: FloorReach::new(width),
@@ -368,15 +371,18 @@ impl Potential {
     }
 
     fn place_on_floor(&mut self, r: f64, rng: &mut PackRng) -> Option<Placement> {
-        if !self.floor_open {
+        if r >= self.floor_shut {
             return None;
         }
         let pieces = self.floor_pieces(r);
         if pieces.is_empty() {
-            // Free reachable floor only shrinks with r and with time: none at r_min means none
-            // ever again.
-            if r <= self.r_min || self.floor_pieces(self.r_min).is_empty() {
-                self.floor_open = false;
+            // Free reachable floor only shrinks with r and with time: none at r means none for
+            // a disc as large or larger ever again, and none at r_min none at all.
+            self.floor_shut = r;
+            if r > self.r_min && self.floor_pieces(self.r_min).is_empty() {
+                self.floor_shut = self.r_min;
+            }
+            if self.floor_shut <= self.r_min {
                 self.floor_reach.clear();
             }
             return None;
@@ -595,7 +601,7 @@ impl Potential {
         self.discs.push(disc);
         self.in_front.push(true);
         self.front.insert(n, disc);
-        if self.floor_open {
+        if self.floor_shut > self.r_min {
             self.floor_reach.disc_added(disc.x, disc.r);
         }
         let mut partners = Vec::new();
