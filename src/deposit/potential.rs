@@ -110,6 +110,27 @@ impl Bin {
     }
 }
 
+/// Lists a placement fills and empties again, kept between placements so that their
+/// memory is allocated once, not grown afresh at every placement.
+#[derive(Debug, Default)]
+struct Scratch {
+    /// Free, stable sites of a search not yet walked: site, wrapped x, pair slot.
+    found: Vec<([f64; 2], f64, u32)>,
+    /// Entries a search popped and puts back unchanged, in pop order.
+    kept: Vec<Entry2>,
+    /// Entries a search popped whose key went up.
+    raised: Vec<Entry2>,
+    /// A new disc's partners: front disc and periodic shift.
+    partners: Vec<(u32, i8)>,
+    /// Front discs to check for burial, in order, and the same as a set.
+    queue: Vec<u32>,
+    queued: HashSet<u32>,
+    /// Discs bordering a face a burial walk found bounded.
+    closed: Vec<u32>,
+    /// Arcs `(start, length)` of a dilated circle covered by its neighbours.
+    covered: Vec<(f64, f64)>,
+}
+
 /// What testing a pair at one radius found.
 enum Outcome {
     /// A free, stable site (reachability not yet decided).
@@ -192,6 +213,7 @@ pub struct Potential {
     gens: Vec<u32>,
     free_slots: Vec<u32>,
     since_purge: usize,
+    scratch: Scratch,
 }
 
 /// Where a disc was put.
@@ -247,6 +269,7 @@ impl Potential {
             gens: Vec::new(),
             free_slots: Vec::new(),
             since_purge: 0,
+            scratch: Scratch::default(),
         }
     }
 
@@ -533,9 +556,10 @@ impl Potential {
         // Free, stable sites popped so far whose reachability is not yet decided, lowest first
         // (height, then wrapped x; exact ties in the order found), with their wrapped x: a site
         // is walked only once no entry left in the heap can hold a lower one.
-        let mut found: Vec<([f64; 2], f64, u32)> = Vec::new();
+        let mut found = std::mem::take(&mut self.scratch.found);
+        let mut kept = std::mem::take(&mut self.scratch.kept);
+        let mut raised = std::mem::take(&mut self.scratch.raised);
         let mut best: Option<([f64; 2], u32)> = None;
-        let (mut kept, mut raised) = (Vec::new(), Vec::new());
         loop {
             let next = self.bins[b].peek();
             if let Some(&(site, _, slot)) = found.first() {
@@ -573,6 +597,10 @@ impl Potential {
             }
         }
         self.bins[b].put_back(&kept, &raised);
+        found.clear();
+        kept.clear();
+        raised.clear();
+        (self.scratch.found, self.scratch.kept, self.scratch.raised) = (found, kept, raised);
         let (site, slot) = best?;
         let p = &self.pairs[slot as usize];
         Some(Placement {
@@ -604,7 +632,7 @@ impl Potential {
         if self.floor_shut > self.r_min {
             self.floor_reach.disc_added(disc.x, disc.r);
         }
-        let mut partners = Vec::new();
+        let mut partners = std::mem::take(&mut self.scratch.partners);
         self.front
             .for_each_near(disc.x, disc.y, disc.r + 2.0 * self.r_max, |e| {
                 let shift = ((e.disc.x - self.discs[e.id as usize].x) / self.width).round() as i8;
@@ -612,10 +640,11 @@ impl Potential {
                     partners.push((e.id, shift));
                 }
             });
-        for (m, shift) in partners {
+        for (m, shift) in partners.drain(..) {
             let (j, k, shift) = if m < n { (m, n, -shift) } else { (n, m, shift) };
             self.new_pair(j, k, shift);
         }
+        self.scratch.partners = partners;
         self.bury_around(n);
         self.since_purge += 1;
         if self.since_purge >= PURGE_EVERY {
@@ -703,7 +732,8 @@ impl Potential {
         if outer && !every_arc {
             return false;
         }
-        let mut covered = Vec::new();
+        let mut covered = std::mem::take(&mut self.scratch.covered);
+        covered.clear();
         self.front.for_each_near(disc.x, disc.y, big + r, |e| {
             if e.is_image(m, &disc) {
                 return;
@@ -720,6 +750,7 @@ impl Potential {
             covered.push((a, b + TAU - a));
         }
         let mut arcs = floor::arc_gaps(&mut covered);
+        self.scratch.covered = covered;
         // Points now covered stay covered: forget them.
         if let Some(known) = self.bounded.get_mut(&m) {
             known.retain(|&th| arcs.iter().any(|&(u, v)| in_arc(th, u, v)));
@@ -762,7 +793,9 @@ impl Potential {
     fn bury_around(&mut self, n: u32) {
         let d = self.discs[n as usize];
         let r = self.r_min;
-        let mut queue = vec![n];
+        let mut queue = std::mem::take(&mut self.scratch.queue);
+        queue.clear();
+        queue.push(n);
         self.front.for_each_near(d.x, d.y, d.r + 2.0 * r, |e| {
             if e.id != n && near(e.disc, d, 2.0 * r) {
                 queue.push(e.id);
@@ -771,8 +804,10 @@ impl Potential {
         queue.sort_unstable();
         queue.dedup();
         // A closed face can hold thousands of front discs: membership by set, order by queue.
-        let mut queued: HashSet<u32> = queue.iter().copied().collect();
-        let mut closed = Vec::new();
+        let mut queued = std::mem::take(&mut self.scratch.queued);
+        queued.clear();
+        queued.extend(queue.iter().copied());
+        let mut closed = std::mem::take(&mut self.scratch.closed);
         let mut i = 0;
         while i < queue.len() {
             let m = queue[i];
@@ -792,6 +827,7 @@ impl Potential {
                 }
             }
         }
+        (self.scratch.queue, self.scratch.queued, self.scratch.closed) = (queue, queued, closed);
     }
 }
 
