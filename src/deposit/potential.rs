@@ -369,11 +369,16 @@ impl Potential {
         let gaps: Vec<(f64, f64)> = floor::circle_gaps(&mut covered, self.width)
             .into_iter()
             .filter(|&(a, b)| {
-                if b <= a || self.floor_dead(rem_period(0.5 * (a + b), self.width), r) {
+                if b <= a {
                     return false;
                 }
+                // A stretch known to hold a reachable point cannot lie in a dead one, so the
+                // cheaper and (three times) likelier test goes first.
                 if self.front.is_empty() || self.floor_reach.known(a, b, r) {
                     return true;
+                }
+                if self.floor_dead(rem_period(0.5 * (a + b), self.width), r) {
+                    return false;
                 }
                 if let Some(x) = walker.floor_stretch_free(a, b) {
                     proofs.push((x, [x, x]));
