@@ -9,7 +9,8 @@
 //! region is taken to extend from the floor to `y → +∞`, so the test is on x only). Removing
 //! discs from the front never voids one: it does not change the unbounded face.
 
-use std::collections::BTreeMap;
+use std::collections::btree_map::{self, BTreeMap};
+use std::iter::Peekable;
 
 #[derive(Clone, Copy, Debug)]
 struct Proof {
@@ -37,18 +38,14 @@ impl FloorReach {
         }
     }
 
-    /// Whether some point of the floor stretch `[a, b]` (`a` in `[0, L)`, `b ≤ a + L`) is known
-    /// reachable for radius `r`.
-    pub fn known(&self, a: f64, b: f64, r: f64) -> bool {
-        let hit = |lo: f64, hi: f64| {
-            self.points
-                .range(lo.max(0.0).to_bits()..=hi.to_bits())
-                .any(|(_, p)| p.r >= r)
-        };
-        if b <= self.width {
-            hit(a, b)
-        } else {
-            hit(a, self.width) || hit(0.0, b - self.width)
+    /// Which floor stretches hold a point known reachable for radius `r`, asked from left to
+    /// right ([`Sweep::known`]): one pass over the points for all of a floor's stretches
+    /// instead of one tree search per stretch.
+    pub fn sweep(&self, r: f64) -> Sweep<'_> {
+        Sweep {
+            reach: self,
+            r,
+            ahead: self.points.iter().peekable(),
         }
     }
 
@@ -80,26 +77,99 @@ impl FloorReach {
     }
 }
 
+/// Known reachable floor points for one radius, asked about disjoint floor stretches in order
+/// of their start ([`FloorReach::sweep`]).
+pub struct Sweep<'a> {
+    reach: &'a FloorReach,
+    r: f64,
+    /// The points at or right of the last stretch asked.
+    ahead: Peekable<btree_map::Iter<'a, u64, Proof>>,
+}
+
+impl Sweep<'_> {
+    /// Whether some point of `[a, b]` (`a` in `[0, L)`, `b ≤ a + L`, `a` beyond every earlier
+    /// stretch asked) is known reachable for the sweep's radius.
+    pub fn known(&mut self, a: f64, b: f64) -> bool {
+        let (w, r) = (self.reach.width, self.r);
+        let (lo, hi) = (a.max(0.0).to_bits(), b.min(w).to_bits());
+        while self.ahead.next_if(|&(&k, _)| k < lo).is_some() {}
+        let mut hit = false;
+        while let Some((_, p)) = self.ahead.next_if(|&(&k, _)| k <= hi) {
+            if p.r >= r {
+                hit = true;
+                break;
+            }
+        }
+        // Only the stretch across the periodic edge reaches back to the points from 0.
+        hit || (b > w
+            && self
+                .reach
+                .points
+                .range(..=(b - w).to_bits())
+                .any(|(_, p)| p.r >= r))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    impl FloorReach {
+        /// One stretch asked alone.
+        fn sweep_known(&self, a: f64, b: f64, r: f64) -> bool {
+            self.sweep(r).known(a, b)
+        }
+    }
+
+    proptest! {
+        /// The sweep over sorted disjoint stretches (the last one may cross the periodic
+        /// edge) answers as a scan of every point does.
+        #[test]
+        fn sweep_matches_a_scan_of_every_point(
+            points in proptest::collection::vec((0.0..10.0f64, 0.05..0.5f64), 0..40),
+            cuts in proptest::collection::vec(0.0..10.0f64, 0..30),
+            wrap in 0.0..3.0f64,
+            r in 0.05..0.5f64,
+        ) {
+            let mut f = FloorReach::new(10.0);
+            for &(x, pr) in &points {
+                f.insert(x, pr, x, x);
+            }
+            let mut cuts = cuts;
+            cuts.sort_by(f64::total_cmp);
+            cuts.dedup();
+            let mut stretches: Vec<(f64, f64)> =
+                cuts.chunks_exact(2).map(|c| (c[0], c[1])).collect();
+            if let Some(last) = stretches.last_mut() {
+                last.1 += wrap;
+            }
+            let mut sweep = f.sweep(r);
+            for &(a, b) in &stretches {
+                let scan = points.iter().any(|&(x, pr)| {
+                    pr >= r && ((a <= x && x <= b) || (b > 10.0 && x <= b - 10.0))
+                });
+                prop_assert_eq!(sweep.known(a, b), scan, "stretch ({}, {})", a, b);
+            }
+        }
+    }
 
     #[test]
     fn known_for_smaller_radii_inside_the_stretch() {
         let mut f = FloorReach::new(10.0);
         f.insert(4.0, 0.2, 4.0, 4.0);
-        assert!(f.known(3.5, 4.5, 0.2));
-        assert!(f.known(3.5, 4.5, 0.1));
-        assert!(!f.known(3.5, 4.5, 0.3));
-        assert!(!f.known(4.1, 4.5, 0.1));
+        assert!(f.sweep_known(3.5, 4.5, 0.2));
+        assert!(f.sweep_known(3.5, 4.5, 0.1));
+        assert!(!f.sweep_known(3.5, 4.5, 0.3));
+        assert!(!f.sweep_known(4.1, 4.5, 0.1));
     }
 
     #[test]
     fn stretches_across_the_periodic_edge() {
         let mut f = FloorReach::new(10.0);
         f.insert(10.3, 0.2, 10.3, 10.3);
-        assert!(f.known(9.5, 10.5, 0.2));
-        assert!(!f.known(9.5, 10.2, 0.2));
+        assert!(f.sweep_known(9.5, 10.5, 0.2));
+        assert!(!f.sweep_known(9.5, 10.2, 0.2));
     }
 
     #[test]
@@ -107,11 +177,11 @@ mod tests {
         let mut f = FloorReach::new(10.0);
         f.insert(4.0, 0.2, 3.0, 5.0);
         f.disc_added(8.0, 0.5);
-        assert!(f.known(3.9, 4.1, 0.1));
+        assert!(f.sweep_known(3.9, 4.1, 0.1));
         f.disc_added(5.6, 0.5);
-        assert!(!f.known(3.9, 4.1, 0.1));
+        assert!(!f.sweep_known(3.9, 4.1, 0.1));
         f.insert(0.1, 0.2, -0.5, 0.1);
         f.disc_added(9.4, 0.1);
-        assert!(!f.known(0.0, 0.2, 0.1));
+        assert!(!f.sweep_known(0.0, 0.2, 0.1));
     }
 }

@@ -366,6 +366,8 @@ impl Potential {
         let mut visited = Vec::new();
         let mut dead = Vec::new();
         let mut proofs = Vec::new();
+        // The gaps come sorted by start.
+        let mut reach = self.floor_reach.sweep(r);
         let gaps: Vec<(f64, f64)> = floor::circle_gaps(&mut covered, self.width)
             .into_iter()
             .filter(|&(a, b)| {
@@ -374,7 +376,7 @@ impl Potential {
                 }
                 // A stretch known to hold a reachable point cannot lie in a dead one, so the
                 // cheaper and (three times) likelier test goes first.
-                if self.front.is_empty() || self.floor_reach.known(a, b, r) {
+                if self.front.is_empty() || reach.known(a, b) {
                     return true;
                 }
                 if self.floor_dead(rem_period(0.5 * (a + b), self.width), r) {
