@@ -59,14 +59,21 @@ struct Pair {
     k: u32,
     shift: i8,
     live: bool,
+    /// Version of `excluded`, bumped when it grows. Eight bits may wrap round: an old entry
+    /// then passes for current, and keeps a key that is still a lower bound (exclusions only
+    /// grow).
+    ver: u8,
     excluded: Excluded,
 }
 
+/// A heap entry: pair `slot` of generation `gen` may serve its bin with a site no lower than
+/// `key`, computed from the pair's exclusions at version `ver`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 struct Entry2 {
     key: u64,
     slot: u32,
-    gen: u32,
+    gen: u16,
+    ver: u8,
 }
 
 /// The pairs that may serve one radius range, in key order: a min-heap of the entries pushed
@@ -84,7 +91,7 @@ struct Bin {
     /// and one that lives is keyed with the exclusions found by then (which often leave it no
     /// radius in the bin). At 10^5 discs, s = 0.97, a third of the pending pairs die first
     /// and 38 % of the others are left no radius: 45 % fewer keys, 36 % as many entries.
-    pending: Vec<(u32, u32)>,
+    pending: Vec<(u32, u16)>,
 }
 
 impl Bin {
@@ -215,8 +222,11 @@ pub struct Potential {
     pairs: Vec<Pair>,
     /// Generation of each pair slot, bumped when its pair dies: a queue entry of another
     /// generation is stale. Kept apart from the pairs so that discarding stale entries reads
-    /// 4 bytes per slot, not a whole pair.
-    gens: Vec<u32>,
+    /// 2 bytes per slot, not a whole pair. A slot dies at most twice per placement (in the
+    /// search, and in the purge after the placement's new pairs reused it), and stale entries
+    /// are purged every [`PURGE_EVERY`] placements, so 16 bits never wrap round to a stale
+    /// entry's generation.
+    gens: Vec<u16>,
     free_slots: Vec<u32>,
     since_purge: usize,
     scratch: Scratch,
@@ -444,9 +454,9 @@ impl Potential {
         crate::geometry::PeriodicBox::new(self.width).wrap(x)
     }
 
-    /// Test pair `slot` at radius `r`: the site if valid, otherwise whether it may still serve
-    /// bin `b` (with its possibly raised key).
-    fn test_pair(&mut self, slot: u32, r: f64, b: usize) -> Outcome {
+    /// Test pair `slot` at radius `r` for its entry keyed at exclusion version `ver`: the site
+    /// if valid, otherwise whether it may still serve bin `b` (with its possibly raised key).
+    fn test_pair(&mut self, slot: u32, r: f64, b: usize, ver: u8) -> Outcome {
         let p = &self.pairs[slot as usize];
         if !self.in_front[p.j as usize] || !self.in_front[p.k as usize] {
             return Outcome::Dead;
@@ -454,6 +464,10 @@ impl Potential {
         let (lo, hi) = (self.bins[b].lo, self.bins[b].hi);
         let rekey = |key: Option<u64>| key.map_or(Outcome::DropEntry, Outcome::Rekey);
         if p.excluded.contains(r) {
+            // Keyed from the same exclusions, the key would come out the same.
+            if p.ver == ver {
+                return Outcome::Keep;
+            }
             return rekey(self.bin_key(slot, lo, hi));
         }
         let (da, db) = self.pair_discs(p);
@@ -478,9 +492,10 @@ impl Potential {
         });
         if let Some(e) = blocker {
             let (r_lo, r_hi) = (self.r_min, self.r_max);
-            let excluded = &mut self.pairs[slot as usize].excluded;
-            pairs::exclude_blocker(excluded, (da, db, &frame), e.disc, r_lo, r_hi);
-            return rekey(Self::key_in(excluded, (da, db, Some(frame)), lo, hi));
+            let p = &mut self.pairs[slot as usize];
+            pairs::exclude_blocker(&mut p.excluded, (da, db, &frame), e.disc, r_lo, r_hi);
+            p.ver = p.ver.wrapping_add(1);
+            return rekey(Self::key_in(&p.excluded, (da, db, Some(frame)), lo, hi));
         }
         Outcome::Site(site)
     }
@@ -526,7 +541,9 @@ impl Potential {
             },
         );
         let (r_lo, r_hi) = (self.r_min, self.r_max);
-        let excluded = &mut self.pairs[slot as usize].excluded;
+        let p = &mut self.pairs[slot as usize];
+        p.ver = p.ver.wrapping_add(1);
+        let excluded = &mut p.excluded;
         for c in blockers {
             pairs::exclude_blocker(excluded, (da, db, &frame), c, r_lo, r_hi);
         }
@@ -578,7 +595,13 @@ impl Potential {
                 continue;
             }
             if let Some(key) = self.bin_key(slot, lo, hi) {
-                self.bins[b].heap.push(Reverse(Entry2 { key, slot, gen }));
+                let ver = p.ver;
+                self.bins[b].heap.push(Reverse(Entry2 {
+                    key,
+                    slot,
+                    gen,
+                    ver,
+                }));
             }
         }
         self.bins[b].pending = pending;
@@ -614,7 +637,7 @@ impl Potential {
             if self.gens[top.slot as usize] != top.gen {
                 continue;
             }
-            match self.test_pair(top.slot, r, b) {
+            match self.test_pair(top.slot, r, b, top.ver) {
                 Outcome::Site(site) => {
                     let x = self.wrap(site[0]);
                     let at = found.partition_point(|&(s, sx, _)| {
@@ -624,8 +647,14 @@ impl Potential {
                     kept.push(top);
                 }
                 Outcome::Keep => kept.push(top),
-                Outcome::Rekey(key) if key <= top.key => kept.push(top),
-                Outcome::Rekey(key) => raised.push(Entry2 { key, ..top }),
+                Outcome::Rekey(key) => {
+                    let ver = self.pairs[top.slot as usize].ver;
+                    if key <= top.key {
+                        kept.push(Entry2 { ver, ..top });
+                    } else {
+                        raised.push(Entry2 { key, ver, ..top });
+                    }
+                }
                 Outcome::DropEntry => {}
                 Outcome::Dead => self.kill(top.slot),
             }
@@ -692,6 +721,7 @@ impl Potential {
             k,
             shift,
             live: true,
+            ver: 0,
             excluded: Excluded::default(),
         };
         let (a, b) = self.pair_discs(&p);
