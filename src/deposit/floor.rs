@@ -21,8 +21,9 @@ pub fn circle_gaps(covered: &mut Vec<(f64, f64)>, period: f64) -> Vec<(f64, f64)
             covered.push((0.0, s + l - period));
         }
     }
-    // The gaps do not depend on the order of arcs with equal starts.
-    covered.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    // The gaps do not depend on the order of arcs with equal starts. The starts are in
+    // `[0, period)`, where the bits of `s + 0.0` (no −0) order as the values do.
+    covered.sort_unstable_by_key(|a| (a.0 + 0.0).to_bits());
     let mut gaps = Vec::new();
     let mut end = 0.0;
     for &(s, l) in covered.iter() {
