@@ -24,7 +24,9 @@
 //!   candidate, with the set of radii for which it provably cannot ([`super::pairs`]). The radius
 //!   range of the sample is cut into geometric bins; each bin keeps the pairs that may serve it
 //!   in the order of a lower bound of their site height (a min-heap, and a sorted queue of the
-//!   entries a search put back unchanged).
+//!   entries a search put back unchanged). A new pair waits in a bin's pending list and is
+//!   keyed only when that bin is next searched; an entry remembers the version of its pair's
+//!   exclusions it was keyed from, so it is keyed again only when they have grown.
 //! - **Search.** For a disc of radius r, pairs are popped in key order from r's bin and tested
 //!   exactly (site, stability, overlap with front discs within 1e−9·d_min). Reachability (by
 //!   walking) is decided only for the lowest free, stable site found, once the next key exceeds
