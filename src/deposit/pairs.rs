@@ -21,20 +21,30 @@ const MARGIN: f64 = 1e-9;
 type Radii = SmallVec<[f64; 8]>;
 
 /// A set of excluded radii: disjoint open intervals, sorted (the first two kept inline, so a
-/// pair with no more allocates nothing; pairs come and go at every placement).
+/// pair with no more allocates nothing; pairs come and go at every placement), and a version
+/// that every non-empty [`Excluded::add`] bumps.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Excluded(SmallVec<[(f64, f64); 2]>);
+pub struct Excluded {
+    spans: SmallVec<[(f64, f64); 2]>,
+    version: u8,
+}
 
 impl Excluded {
+    /// The version: the same version means the same set (up to its wrap-round after 256
+    /// additions, when an old version passes for current).
+    pub fn version(&self) -> u8 {
+        self.version
+    }
+
     /// Whether radius `r` is excluded.
     pub fn contains(&self, r: f64) -> bool {
-        self.0.iter().any(|&(a, b)| a < r && r < b)
+        self.spans.iter().any(|&(a, b)| a < r && r < b)
     }
 
     /// The smallest radius of `[lo, hi]` that is not excluded.
     pub fn first_allowed(&self, lo: f64, hi: f64) -> Option<f64> {
         let mut r = lo;
-        for &(a, b) in &self.0 {
+        for &(a, b) in &self.spans {
             if a < r && r < b {
                 r = b;
             }
@@ -45,7 +55,7 @@ impl Excluded {
     /// The largest radius of `[lo, hi]` that is not excluded.
     pub fn last_allowed(&self, lo: f64, hi: f64) -> Option<f64> {
         let mut r = hi;
-        for &(a, b) in self.0.iter().rev() {
+        for &(a, b) in self.spans.iter().rev() {
             if a < r && r < b {
                 r = a;
             }
@@ -56,7 +66,7 @@ impl Excluded {
     /// The start of the first excluded interval beginning above radius `r` (`r` itself
     /// allowed): the end of `r`'s allowed stretch; infinite when none does.
     pub fn next_excluded(&self, r: f64) -> f64 {
-        self.0
+        self.spans
             .iter()
             .map(|&(a, _)| a)
             .find(|&a| a > r)
@@ -67,7 +77,7 @@ impl Excluded {
     pub fn allowed_starts(&self, lo: f64, hi: f64) -> impl Iterator<Item = f64> + '_ {
         let first = self.first_allowed(lo, hi);
         first.into_iter().chain(
-            self.0
+            self.spans
                 .iter()
                 .map(|&(_, b)| b)
                 .filter(move |&b| b > lo && b <= hi && first.is_some_and(|f| b > f)),
@@ -89,8 +99,9 @@ impl Excluded {
         if a.partial_cmp(&b) != Some(std::cmp::Ordering::Less) {
             return;
         }
+        self.version = self.version.wrapping_add(1);
         let (mut lo, mut hi) = (a, b);
-        self.0.retain(|&mut (x, y)| {
+        self.spans.retain(|&mut (x, y)| {
             if y < lo || x > hi {
                 true
             } else {
@@ -99,8 +110,8 @@ impl Excluded {
                 false
             }
         });
-        let at = self.0.partition_point(|&(x, _)| x < lo);
-        self.0.insert(at, (lo, hi));
+        let at = self.spans.partition_point(|&(x, _)| x < lo);
+        self.spans.insert(at, (lo, hi));
     }
 }
 
@@ -246,7 +257,7 @@ mod tests {
         e.add(1.0, 2.0);
         e.add(1.5, 3.0);
         e.add(f64::NEG_INFINITY, 0.5);
-        assert_eq!(e.0.len(), 2);
+        assert_eq!(e.spans.len(), 2);
         assert!(e.contains(2.5));
         assert!(!e.contains(0.75));
         assert!(e.contains(-1.0));

@@ -61,15 +61,13 @@ struct Pair {
     k: u32,
     shift: i8,
     live: bool,
-    /// Version of `excluded`, bumped when it grows. Eight bits may wrap round: an old entry
-    /// then passes for current, and keeps a key that is still a lower bound (exclusions only
-    /// grow).
-    ver: u8,
     excluded: Excluded,
 }
 
 /// A heap entry: pair `slot` of generation `gen` may serve its bin with a site no lower than
-/// `key`, computed from the pair's exclusions at version `ver`.
+/// `key`, computed from the pair's exclusions at version `ver` ([`Excluded::version`]; an old
+/// entry that passes for current after the version's wrap-round keeps a key that is still a
+/// lower bound, as exclusions only grow).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 struct Entry2 {
     key: u64,
@@ -304,6 +302,11 @@ impl Potential {
             .unwrap_or(self.bins.len() - 1)
     }
 
+    /// Whether both discs of pair `p` are still in the front (a pair with one buried is dead).
+    fn in_front_both(&self, p: &Pair) -> bool {
+        self.in_front[p.j as usize] && self.in_front[p.k as usize]
+    }
+
     fn pair_discs(&self, p: &Pair) -> (Disc, Disc) {
         let a = self.discs[p.j as usize];
         let mut b = self.discs[p.k as usize];
@@ -460,14 +463,14 @@ impl Potential {
     /// if valid, otherwise whether it may still serve bin `b` (with its possibly raised key).
     fn test_pair(&mut self, slot: u32, r: f64, b: usize, ver: u8) -> Outcome {
         let p = &self.pairs[slot as usize];
-        if !self.in_front[p.j as usize] || !self.in_front[p.k as usize] {
+        if !self.in_front_both(p) {
             return Outcome::Dead;
         }
         let (lo, hi) = (self.bins[b].lo, self.bins[b].hi);
         let rekey = |key: Option<u64>| key.map_or(Outcome::DropEntry, Outcome::Rekey);
         if p.excluded.contains(r) {
             // Keyed from the same exclusions, the key would come out the same.
-            if p.ver == ver {
+            if p.excluded.version() == ver {
                 return Outcome::Keep;
             }
             return rekey(self.bin_key(slot, lo, hi));
@@ -496,7 +499,6 @@ impl Potential {
             let (r_lo, r_hi) = (self.r_min, self.r_max);
             let p = &mut self.pairs[slot as usize];
             pairs::exclude_blocker(&mut p.excluded, (da, db, &frame), e.disc, r_lo, r_hi);
-            p.ver = p.ver.wrapping_add(1);
             return rekey(Self::key_in(&p.excluded, (da, db, Some(frame)), lo, hi));
         }
         Outcome::Site(site)
@@ -543,9 +545,7 @@ impl Potential {
             },
         );
         let (r_lo, r_hi) = (self.r_min, self.r_max);
-        let p = &mut self.pairs[slot as usize];
-        p.ver = p.ver.wrapping_add(1);
-        let excluded = &mut p.excluded;
+        let excluded = &mut self.pairs[slot as usize].excluded;
         for c in blockers {
             pairs::exclude_blocker(excluded, (da, db, &frame), c, r_lo, r_hi);
         }
@@ -590,14 +590,11 @@ impl Potential {
         let (lo, hi) = (self.bins[b].lo, self.bins[b].hi);
         for (slot, gen) in pending.drain(..) {
             let p = &self.pairs[slot as usize];
-            if self.gens[slot as usize] != gen
-                || !self.in_front[p.j as usize]
-                || !self.in_front[p.k as usize]
-            {
+            if self.gens[slot as usize] != gen || !self.in_front_both(p) {
                 continue;
             }
             if let Some(key) = self.bin_key(slot, lo, hi) {
-                let ver = p.ver;
+                let ver = p.excluded.version();
                 self.bins[b].heap.push(Reverse(Entry2 {
                     key,
                     slot,
@@ -650,7 +647,7 @@ impl Potential {
                 }
                 Outcome::Keep => kept.push(top),
                 Outcome::Rekey(key) => {
-                    let ver = self.pairs[top.slot as usize].ver;
+                    let ver = self.pairs[top.slot as usize].excluded.version();
                     if key <= top.key {
                         kept.push(Entry2 { ver, ..top });
                     } else {
@@ -723,7 +720,6 @@ impl Potential {
             k,
             shift,
             live: true,
-            ver: 0,
             excluded: Excluded::default(),
         };
         let (a, b) = self.pair_discs(&p);
@@ -762,7 +758,7 @@ impl Potential {
         let dead: Vec<u32> = (0..self.pairs.len() as u32)
             .filter(|&s| {
                 let p = &self.pairs[s as usize];
-                p.live && (!self.in_front[p.j as usize] || !self.in_front[p.k as usize])
+                p.live && !self.in_front_both(p)
             })
             .collect();
         for s in dead {
