@@ -170,8 +170,9 @@ fn tangency_splits(a: Disc, b: Disc, c: Disc, out: &mut Radii) -> Option<()> {
 }
 
 /// Exclude from `ex` every stretch of `[r_lo, r_hi]` between consecutive `splits` on which
-/// `bad(r)` holds at the midpoint and at a few more probes (outside `[r_lo, r_hi]` the ends
-/// extend to infinity).
+/// `bad(r)` holds at the midpoint (outside `[r_lo, r_hi]` the ends extend to infinity). The
+/// splits are every radius where `bad` may change, so one probe decides a whole stretch; the
+/// property tests below scan 2001 radii per case to check that no stretch is mixed.
 fn exclude_where(
     ex: &mut Excluded,
     splits: &mut Radii,
@@ -189,10 +190,7 @@ fn exclude_where(
     let last = bounds.len() - 2;
     for (i, w) in bounds.windows(2).enumerate() {
         let (a, b) = (w[0], w[1]);
-        if [0.5, 0.1, 0.9, 0.3, 0.7]
-            .iter()
-            .all(|t| bad(a + t * (b - a)))
-        {
+        if bad(a + 0.5 * (b - a)) {
             let lo = if i == 0 { f64::NEG_INFINITY } else { a };
             let hi = if i == last { f64::INFINITY } else { b };
             ex.add(lo, hi);
@@ -208,7 +206,7 @@ pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64) -> Excluded {
     let mut splits: Radii = frame.map(|f| f.existence_radius()).into_iter().collect();
     stability_splits(a, b, &mut splits);
     // A contact point lies between the site and the support's centre, so it is below the site
-    // exactly when that centre is, and on the same side in x. The probes therefore test the
+    // exactly when that centre is, and on the same side in x. The probe therefore tests the
     // centres instead of the contact points: a probe lies inside a stretch of constant
     // stability, away from its ends, where the two tests agree.
     let (x_lo, x_hi) = (a.x.min(b.x), a.x.max(b.x));
@@ -231,7 +229,7 @@ pub fn exclude_blocker(
 ) {
     // Below the existence radius there is no site, which counts as blocked: with that radius
     // among the splits, every stretch above it has a site throughout, and the overlap does not
-    // change between tangencies, so the probes decide the whole stretch (without it, a stretch
+    // change between tangencies, so the probe decides the whole stretch (without it, a stretch
     // across it is never excluded, and the same blocker is found again at every search).
     let mut splits: Radii = smallvec::smallvec![frame.existence_radius()];
     if tangency_splits(a, b, c, &mut splits).is_none() {
@@ -288,7 +286,7 @@ mod tests {
 
     /// A disc sitting in the slot between two others blocks their site at every radius for
     /// which it exists: the whole range is excluded, although no site exists below the
-    /// existence radius (0.5 here), where the probes of the lowest stretch also fall.
+    /// existence radius (0.5 here), where the probe of the lowest stretch also falls.
     #[test]
     fn blocker_in_the_slot_excludes_across_the_existence_radius() {
         let disc = |x, y, r| Disc { x, y, r };
@@ -311,6 +309,13 @@ mod tests {
     }
 
     proptest! {
+        // One probe per stretch stands on these two tests: more cases than the default.
+        #![proptest_config(ProptestConfig {
+            cases: 4096,
+            max_global_rejects: 1 << 16,
+            ..ProptestConfig::default()
+        })]
+
         /// Every change of stability along r happens next to a computed split radius, so the
         /// initial exclusion never removes a stable radius.
         #[test]
