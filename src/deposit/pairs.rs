@@ -16,9 +16,43 @@ use smallvec::SmallVec;
 /// Relative margin by which excluded radius intervals are shrunk at each finite end.
 const MARGIN: f64 = 1e-9;
 
-/// Split radii of one pair (at most five: existence and four stability changes), with the
-/// range's ends: kept inline, as pairs and blockers are tested many times per placement.
-type Radii = SmallVec<[f64; 8]>;
+/// A range of radii `[r_lo, r_hi]` cut at the split radii of one exclusion (at most five:
+/// existence and four stability changes): the ends and the splits strictly between them,
+/// sorted, each once. Kept inline, as pairs and blockers are tested many times per placement.
+struct Radii {
+    at: [f64; 7],
+    n: usize,
+}
+
+impl Radii {
+    /// The range `[r_lo, r_hi]`, not yet cut.
+    fn new(r_lo: f64, r_hi: f64) -> Self {
+        let mut at = [0.0; 7];
+        (at[0], at[1]) = (r_lo, r_hi);
+        Self { at, n: 2 }
+    }
+
+    /// Cut at `s` if it lies strictly inside the range (a NaN never does) and is not a cut yet.
+    fn push(&mut self, s: f64) {
+        if !(s > self.at[0] && s < self.at[self.n - 1]) {
+            return;
+        }
+        let mut i = self.n - 1;
+        while self.at[i - 1] > s {
+            i -= 1;
+        }
+        if self.at[i - 1] < s {
+            self.at.copy_within(i..self.n, i + 1);
+            self.at[i] = s;
+            self.n += 1;
+        }
+    }
+
+    /// The stretches between consecutive cuts.
+    fn stretches(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.at[..self.n].windows(2).map(|w| (w[0], w[1]))
+    }
+}
 
 /// A set of excluded radii: disjoint open intervals, sorted (the first two kept inline, so a
 /// pair with no more allocates nothing; pairs come and go at every placement), and a version
@@ -100,6 +134,11 @@ impl Excluded {
             return;
         }
         self.version = self.version.wrapping_add(1);
+        // Most intervals come in increasing order (the stretches of one exclusion do).
+        if self.spans.last().is_none_or(|&(_, y)| y < a) {
+            self.spans.push((a, b));
+            return;
+        }
         let (mut lo, mut hi) = (a, b);
         self.spans.retain(|&mut (x, y)| {
             if y < lo || x > hi {
@@ -169,27 +208,13 @@ fn tangency_splits(a: Disc, b: Disc, c: Disc, out: &mut Radii) -> Option<()> {
     Some(())
 }
 
-/// Exclude from `ex` every stretch of `[r_lo, r_hi]` between consecutive `splits` on which
-/// `bad(r)` holds at the midpoint (outside `[r_lo, r_hi]` the ends extend to infinity). The
-/// splits are every radius where `bad` may change, so one probe decides a whole stretch; the
+/// Exclude from `ex` every stretch between consecutive cuts of `cuts` on which `bad(r)` holds
+/// at the midpoint (beyond the range's ends, the first and last stretches extend to infinity).
+/// The cuts are every radius where `bad` may change, so one probe decides a whole stretch; the
 /// property tests below scan 2001 radii per case to check that no stretch is mixed.
-fn exclude_where(
-    ex: &mut Excluded,
-    splits: &mut Radii,
-    r_lo: f64,
-    r_hi: f64,
-    bad: impl Fn(f64) -> bool,
-) {
-    splits.retain(|s| *s > r_lo && *s < r_hi);
-    splits.sort_by(f64::total_cmp);
-    splits.dedup();
-    let mut bounds = Radii::new();
-    bounds.push(r_lo);
-    bounds.extend_from_slice(splits);
-    bounds.push(r_hi);
-    let last = bounds.len() - 2;
-    for (i, w) in bounds.windows(2).enumerate() {
-        let (a, b) = (w[0], w[1]);
+fn exclude_where(ex: &mut Excluded, cuts: &Radii, bad: impl Fn(f64) -> bool) {
+    let last = cuts.n - 2;
+    for (i, (a, b)) in cuts.stretches().enumerate() {
         if bad(a + 0.5 * (b - a)) {
             let lo = if i == 0 { f64::NEG_INFINITY } else { a };
             let hi = if i == last { f64::INFINITY } else { b };
@@ -203,14 +228,17 @@ pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64) -> Excluded {
     let mut ex = Excluded::default();
     // Centres one above the other (no frame) have no site at any radius: every probe is bad.
     let frame = PairFrame::new(a, b);
-    let mut splits: Radii = frame.map(|f| f.existence_radius()).into_iter().collect();
+    let mut splits = Radii::new(r_lo, r_hi);
+    if let Some(f) = frame {
+        splits.push(f.existence_radius());
+    }
     stability_splits(a, b, &mut splits);
     // A contact point lies between the site and the support's centre, so it is below the site
     // exactly when that centre is, and on the same side in x. The probe therefore tests the
     // centres instead of the contact points: a probe lies inside a stretch of constant
     // stability, away from its ends, where the two tests agree.
     let (x_lo, x_hi) = (a.x.min(b.x), a.x.max(b.x));
-    exclude_where(&mut ex, &mut splits, r_lo, r_hi, |r| {
+    exclude_where(&mut ex, &splits, |r| {
         frame
             .and_then(|f| f.site(r))
             .is_none_or(|p| !(a.y < p[1] && b.y < p[1] && x_lo < p[0] && p[0] < x_hi))
@@ -231,11 +259,12 @@ pub fn exclude_blocker(
     // among the splits, every stretch above it has a site throughout, and the overlap does not
     // change between tangencies, so the probe decides the whole stretch (without it, a stretch
     // across it is never excluded, and the same blocker is found again at every search).
-    let mut splits: Radii = smallvec::smallvec![frame.existence_radius()];
+    let mut splits = Radii::new(r_lo, r_hi);
+    splits.push(frame.existence_radius());
     if tangency_splits(a, b, c, &mut splits).is_none() {
         return;
     }
-    exclude_where(ex, &mut splits, r_lo, r_hi, |r| {
+    exclude_where(ex, &splits, |r| {
         frame.site(r).is_none_or(|p| {
             let big = c.r + r;
             (p[0] - c.x).powi(2) + (p[1] - c.y).powi(2) < big * big
@@ -349,7 +378,7 @@ mod tests {
                     }
                     // A clear overlap is excluded (the stretches between tangency radii are
                     // whole), unless the centres are collinear (no tangency is computed).
-                    if gap < -1e-6 && tangency_splits(a, b, c, &mut Radii::new()).is_some() {
+                    if gap < -1e-6 && tangency_splits(a, b, c, &mut Radii::new(0.0, 1.0)).is_some() {
                         prop_assert!(ex.contains(r), "blocked at r = {r} but not excluded");
                     }
                 }
