@@ -64,12 +64,36 @@ impl Grid {
         }
     }
 
+    /// The row of height `y` (0 below the floor). Truncation is the floor wherever it is
+    /// not clamped to 0.
     fn row(&self, y: f64) -> i64 {
-        ((y / self.cw).floor() as i64).max(0)
+        ((y / self.cw) as i64).max(0)
     }
 
+    /// The stored column of abscissa `x` in `[0, L)` (clamped to the box).
     fn col(&self, x: f64) -> i64 {
-        ((x / self.cw).floor() as i64).clamp(0, self.ncols - 1)
+        ((x / self.cw) as i64).clamp(0, self.ncols - 1)
+    }
+
+    /// The unwrapped column of abscissa `x` (any sign).
+    fn unwrapped_col(&self, x: f64) -> i64 {
+        let v = x / self.cw;
+        let t = v as i64;
+        t.saturating_sub(i64::from(t as f64 > v))
+    }
+
+    /// The stored columns of the unwrapped columns `c0..=c1`, in order, each with its
+    /// periodic shift of x (a multiple of the box width).
+    fn columns(&self, c0: i64, c1: i64) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let (mut col, mut lap) = (c0.rem_euclid(self.ncols), c0.div_euclid(self.ncols));
+        (c0..=c1).map(move |_| {
+            let at = (col as usize, lap as f64 * self.width);
+            col += 1;
+            if col == self.ncols {
+                (col, lap) = (0, lap + 1);
+            }
+            at
+        })
     }
 
     fn index(&self, row: i64, col: i64) -> usize {
@@ -127,17 +151,15 @@ impl Grid {
         if c1 - c0 + 1 >= self.ncols {
             return self.top_row;
         }
-        (c0..=c1)
-            .map(|kc| self.col_top[kc.rem_euclid(self.ncols) as usize])
+        self.columns(c0, c1)
+            .map(|(col, _)| self.col_top[col])
             .max()
             .unwrap_or(-1)
     }
 
     fn scan(&self, row: i64, c0: i64, c1: i64, f: &mut impl FnMut(Entry) -> bool) -> bool {
-        for kc in c0..=c1 {
-            let col = kc.rem_euclid(self.ncols);
-            let shift = kc.div_euclid(self.ncols) as f64 * self.width;
-            for e in &self.cells[self.index(row, col)] {
+        for (col, shift) in self.columns(c0, c1) {
+            for e in &self.cells[self.index(row, col as i64)] {
                 let mut e = *e;
                 e.disc.x += shift;
                 if f(e) {
@@ -162,8 +184,7 @@ impl Grid {
         if self.top_row < 0 || y[1] + m < 0.0 {
             return false;
         }
-        let c0 = ((x[0] - m) / self.cw).floor() as i64;
-        let c1 = ((x[1] + m) / self.cw).floor() as i64;
+        let (c0, c1) = (self.unwrapped_col(x[0] - m), self.unwrapped_col(x[1] + m));
         let r1 = self.row(y[1] + m).min(self.top_in(c0, c1));
         (self.row(y[0] - m)..=r1).any(|row| self.scan(row, c0, c1, &mut f))
     }
