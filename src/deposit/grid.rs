@@ -226,6 +226,21 @@ impl Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Rows, columns and unwrapped columns are the floors of `y / cw` and `x / cw` (rows
+        /// and columns clamped), on cell edges too.
+        #[test]
+        fn cells_are_floors(v in -300.0f64..300.0, on_edge in any::<bool>(), r_max in 0.01f64..2.0) {
+            let g = Grid::new(100.0, r_max);
+            let x = if on_edge { v.round() * g.cw } else { v * g.cw };
+            let floor = (x / g.cw).floor() as i64;
+            prop_assert_eq!(g.unwrapped_col(x), floor);
+            prop_assert_eq!(g.row(x), floor.max(0));
+            prop_assert_eq!(g.col(x), floor.clamp(0, g.ncols - 1));
+        }
+    }
 
     #[test]
     fn images_across_the_periodic_edge() {
