@@ -10,7 +10,7 @@
 //! image that meets the queried region, its x shifted by a multiple of the box width, so
 //! callers work in one continuous frame whatever the query's x.
 
-use super::grid::Entry;
+use super::grid::{self, floor, Entry};
 use crate::geometry::Disc;
 
 /// End of a cell's list.
@@ -34,13 +34,6 @@ struct Link {
     next: u32,
     /// `FIRST_COL | FIRST_ROW | TOP_ROW | WRAP_*`.
     flags: u8,
-}
-
-/// `⌊v⌋` as an integer (saturating for |v| ≥ 2^63), without a call to libm's `floor`.
-#[inline]
-fn floor(v: f64) -> i64 {
-    let t = v as i64;
-    t - ((t as f64) > v) as i64
 }
 
 /// The grid: cells `cw` wide, `ncols` across the box, rows added as the bed grows.
@@ -151,19 +144,9 @@ impl CoverGrid {
         }
     }
 
-    /// The unwrapped columns `q0..=q1` as (column in `[0, ncols)`, lap: multiple of the box
-    /// width to add), without a division per column (clone it to walk them again).
+    /// The unwrapped columns `q0..=q1` as (column, lap): [`grid::columns`] of this grid.
     fn columns(&self, q0: i64, q1: i64) -> impl Iterator<Item = (i64, i64)> + Clone {
-        let n = self.ncols;
-        let (mut col, mut lap) = (q0.rem_euclid(n), q0.div_euclid(n));
-        (q0..=q1).map(move |_| {
-            let here = (col, lap);
-            col += 1;
-            if col == n {
-                (col, lap) = (0, lap + 1);
-            }
-            here
-        })
+        grid::columns(q0, q1, self.ncols)
     }
 
     /// Call `f` for every image listed in cell `(row, col)`, seen from lap `lap`, whose

@@ -34,6 +34,29 @@ impl Entry {
     }
 }
 
+/// `⌊v⌋` as an integer (saturating for |v| ≥ 2^63), without a call to `f64::floor` (a library
+/// call on baseline x86-64).
+#[inline]
+pub(super) fn floor(v: f64) -> i64 {
+    let t = v as i64;
+    t.saturating_sub(i64::from(t as f64 > v))
+}
+
+/// The unwrapped columns `q0..=q1` of a periodic grid `ncols` wide as (column in
+/// `[0, ncols)`, lap: how many box widths to add to x), without a division per column (clone
+/// it to walk them again).
+pub(super) fn columns(q0: i64, q1: i64, ncols: i64) -> impl Iterator<Item = (i64, i64)> + Clone {
+    let (mut col, mut lap) = (q0.rem_euclid(ncols), q0.div_euclid(ncols));
+    (q0..=q1).map(move |_| {
+        let here = (col, lap);
+        col += 1;
+        if col == ncols {
+            (col, lap) = (0, lap + 1);
+        }
+        here
+    })
+}
+
 /// Discs with radii up to `r_max` in cells `cw` wide, `ncols` across the box.
 #[derive(Debug)]
 pub struct Grid {
@@ -77,23 +100,13 @@ impl Grid {
 
     /// The unwrapped column of abscissa `x` (any sign).
     fn unwrapped_col(&self, x: f64) -> i64 {
-        let v = x / self.cw;
-        let t = v as i64;
-        t.saturating_sub(i64::from(t as f64 > v))
+        floor(x / self.cw)
     }
 
     /// The stored columns of the unwrapped columns `c0..=c1`, in order, each with its
     /// periodic shift of x (a multiple of the box width).
     fn columns(&self, c0: i64, c1: i64) -> impl Iterator<Item = (usize, f64)> + '_ {
-        let (mut col, mut lap) = (c0.rem_euclid(self.ncols), c0.div_euclid(self.ncols));
-        (c0..=c1).map(move |_| {
-            let at = (col as usize, lap as f64 * self.width);
-            col += 1;
-            if col == self.ncols {
-                (col, lap) = (0, lap + 1);
-            }
-            at
-        })
+        columns(c0, c1, self.ncols).map(|(col, lap)| (col as usize, lap as f64 * self.width))
     }
 
     fn index(&self, row: i64, col: i64) -> usize {
