@@ -488,7 +488,7 @@ impl Potential {
         self.front.any_near(site[0], site[1], r, |e| {
             let big = e.disc.r + rr - tol;
             let (dx, dy) = (e.disc.x - site[0], e.disc.y - site[1]);
-            if !is_support(&e, (ja, da), (kb, db)) && dx * dx + dy * dy < big * big {
+            if dx * dx + dy * dy < big * big && !is_support(&e, (ja, da), (kb, db)) {
                 blocker = Some(e);
                 true
             } else {
@@ -538,8 +538,10 @@ impl Potential {
             [da.y.min(db.y), da.y.max(db.y)],
             gap,
             |e| {
-                let own = is_support(&e, (ja, da), (kb, db));
-                if !own && near(e.disc, da, gap) && near(e.disc, db, gap) {
+                if near(e.disc, da, gap)
+                    && near(e.disc, db, gap)
+                    && !is_support(&e, (ja, da), (kb, db))
+                {
                     blockers.push(e.disc);
                 }
             },
