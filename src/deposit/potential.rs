@@ -563,6 +563,8 @@ impl Potential {
     /// as a heap key; `None` if it has none there.
     fn bin_key(&self, slot: u32, lo: f64, hi: f64) -> Option<u64> {
         let p = &self.pairs[slot as usize];
+        // A pair left no radius in the bin is found so without reading its discs.
+        p.excluded.first_allowed(lo, hi)?;
         let (a, b) = self.pair_discs(p);
         Self::key_in(&p.excluded, (a, b, PairFrame::new(a, b)), lo, hi)
     }
