@@ -701,8 +701,11 @@ impl Potential {
         let mut partners = std::mem::take(&mut self.scratch.partners);
         self.front
             .for_each_near(disc.x, disc.y, disc.r + 2.0 * self.r_max, |e| {
+                if !near(e.disc, disc, 2.0 * self.r_max) {
+                    return;
+                }
                 let shift = ((e.disc.x - self.discs[e.id as usize].x) / self.width).round() as i8;
-                if near(e.disc, disc, 2.0 * self.r_max) && !(e.id == n && shift <= 0) {
+                if !(e.id == n && shift <= 0) {
                     partners.push((e.id, shift));
                 }
             });
