@@ -140,7 +140,8 @@ struct Scratch {
     queued: HashSet<u32>,
     /// Discs bordering a face a burial walk found bounded.
     closed: Vec<u32>,
-    /// Arcs `(start, length)` of a dilated circle covered by its neighbours.
+    /// Arcs `(start, length)` of a dilated circle covered by its neighbours, or stretches of
+    /// the floor line covered by the front.
     covered: Vec<(f64, f64)>,
 }
 
@@ -371,7 +372,8 @@ impl Potential {
 
     /// Free floor stretches `(from, to)` at radius `r` that are reachable, canonical pieces.
     fn floor_pieces(&mut self, r: f64) -> Vec<(f64, f64)> {
-        let mut covered = Vec::new();
+        let mut covered = std::mem::take(&mut self.scratch.covered);
+        covered.clear();
         self.front.for_each_in_band(0.0, r, r, |e| {
             if let Some(w) = circle::floor_exclusion(e.disc, r) {
                 covered.push((e.disc.x - w, 2.0 * w));
@@ -413,6 +415,7 @@ impl Potential {
                 }
             })
             .collect();
+        self.scratch.covered = covered;
         for (x, [x0, x1]) in proofs {
             self.floor_reach.insert(x, r, x0, x1);
         }
