@@ -34,17 +34,18 @@ impl Entry {
     }
 }
 
-/// `⌊v⌋` as an integer (saturating for |v| ≥ 2^63), without a call to `f64::floor` (a library
-/// call on baseline x86-64).
+/// `⌊v⌋` as an integer (for |v| < 2^63), without a call to `f64::floor` (a library call on
+/// baseline x86-64).
 #[inline]
 pub(super) fn floor(v: f64) -> i64 {
     let t = v as i64;
-    t.saturating_sub(i64::from(t as f64 > v))
+    t - i64::from(t as f64 > v)
 }
 
 /// The unwrapped columns `q0..=q1` of a periodic grid `ncols` wide as (column in
 /// `[0, ncols)`, lap: how many box widths to add to x), without a division per column (clone
 /// it to walk them again).
+#[inline]
 pub(super) fn columns(q0: i64, q1: i64, ncols: i64) -> impl Iterator<Item = (i64, i64)> + Clone {
     let (mut col, mut lap) = (q0.rem_euclid(ncols), q0.div_euclid(ncols));
     (q0..=q1).map(move |_| {
