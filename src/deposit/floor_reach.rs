@@ -27,6 +27,11 @@ pub struct FloorReach {
     width: f64,
     /// Keyed by the bits of the canonical abscissa in `[0, L)` (order-preserving for x ≥ 0).
     points: BTreeMap<u64, Proof>,
+    /// Upper bound, over the points held, of how far (in x) from its point a proof's voiding
+    /// region reaches before the new disc's radius is added: `max(x − x0, x1 − x, 0) + r`.
+    reach: f64,
+    /// Scratch list of the keys a new disc voids.
+    voided: Vec<u64>,
 }
 
 impl FloorReach {
@@ -35,6 +40,8 @@ impl FloorReach {
         Self {
             width,
             points: BTreeMap::new(),
+            reach: 0.0,
+            voided: Vec::new(),
         }
     }
 
@@ -52,6 +59,7 @@ impl FloorReach {
     /// Remember that the floor point `x` is reachable for radius `r`, proved by a path spanning
     /// abscissae `[x0, x1]` (same frame as `x`).
     pub fn insert(&mut self, x: f64, r: f64, x0: f64, x1: f64) {
+        self.reach = self.reach.max((x - x0).max(x1 - x).max(0.0) + r);
         let x = crate::geometry::rem_period(x, self.width);
         let p = Proof { r, x0, x1 };
         let e = self.points.entry(x.to_bits()).or_insert(p);
@@ -61,19 +69,54 @@ impl FloorReach {
     }
 
     /// A disc of radius `r_n` was placed at abscissa `x_n`: forget every proof it may void.
+    ///
+    /// Only the points within `reach + r_n` of `x_n` (periodic distance) can be voided: an
+    /// image `x'` of `x_n` in `[x0 − m, x1 + m]`, `m = r_n + r`, lies within
+    /// `max(x − x0, x1 − x, 0) + m` of the point `x`. So only the keys in that window are
+    /// tested (with a slack far above rounding), unless it spans the box.
     pub fn disc_added(&mut self, x_n: f64, r_n: f64) {
         let w = self.width;
-        self.points.retain(|_, p| {
+        let voids = |p: &Proof| {
             let m = r_n + p.r;
             let lo = p.x0 - m;
             let image = lo + crate::geometry::rem_period(x_n - lo, w);
-            image > p.x1 + m
-        });
+            image <= p.x1 + m
+        };
+        let h = self.reach + r_n + 1e-9 * w;
+        if 2.0 * h >= w {
+            self.points.retain(|_, p| !voids(p));
+            return;
+        }
+        let c = crate::geometry::rem_period(x_n, w);
+        let (lo, hi) = (c - h, c + h);
+        let windows = if lo < 0.0 {
+            [(0.0, hi), (lo + w, w)]
+        } else if hi >= w {
+            [(lo, w), (0.0, hi - w)]
+        } else {
+            [(lo, hi), (1.0, 0.0)]
+        };
+        self.voided.clear();
+        for (a, b) in windows {
+            if a <= b {
+                let keys = (a + 0.0).to_bits()..=b.to_bits();
+                self.voided.extend(
+                    self.points
+                        .range(keys)
+                        .filter(|(_, p)| voids(p))
+                        .map(|(&k, _)| k),
+                );
+            }
+        }
+        for k in &self.voided {
+            self.points.remove(k);
+        }
     }
 
     /// Forget everything (the floor phase is over).
     pub fn clear(&mut self) {
         self.points.clear();
+        self.reach = 0.0;
     }
 }
 
@@ -120,9 +163,55 @@ mod tests {
         fn sweep_known(&self, a: f64, b: f64, r: f64) -> bool {
             self.sweep(r).known(a, b)
         }
+
+        /// The points, as (key, radius, path range), in key order.
+        fn held(&self) -> Vec<(u64, f64, f64, f64)> {
+            self.points
+                .iter()
+                .map(|(&k, p)| (k, p.r, p.x0, p.x1))
+                .collect()
+        }
+    }
+
+    /// Reference of [`FloorReach::disc_added`]: every point tested.
+    fn voided_by_scan(points: &mut Vec<(u64, f64, f64, f64)>, w: f64, x_n: f64, r_n: f64) {
+        points.retain(|&(_, r, x0, x1)| {
+            let m = r_n + r;
+            let images = ((x0 - m - x_n) / w).ceil() as i64..=((x1 + m - x_n) / w).floor() as i64;
+            images.is_empty()
+        });
     }
 
     proptest! {
+        /// A new disc voids exactly the proofs whose path range, widened by both radii, holds
+        /// one of its images, as a test of every point says (paths up to a box wide, either
+        /// side of their point, across the periodic edge).
+        #[test]
+        fn disc_added_voids_as_a_scan_of_every_point(
+            proofs in proptest::collection::vec(
+                (0.0..10.0f64, 0.05..0.5f64, 0.0..4.0f64, 0.0..4.0f64, 0u8..4), 0..40),
+            discs in proptest::collection::vec((-12.0..22.0f64, 0.05..0.6f64), 1..12),
+        ) {
+            let w = 10.0;
+            let mut f = FloorReach::new(w);
+            for (x, r, left, right, kind) in proofs {
+                // Mostly short paths (as on the floor), some long, some a bare ray.
+                let (left, right) = match kind {
+                    0 => (0.0, 0.0),
+                    1 => (left, right),
+                    _ => (0.1 * left, 0.1 * right),
+                };
+                f.insert(x, r, x - left, x + right);
+            }
+            let mut reference = f.held();
+            for (x_n, r_n) in discs {
+                f.disc_added(x_n, r_n);
+                voided_by_scan(&mut reference, w, x_n, r_n);
+                prop_assert_eq!(f.held(), reference.clone(), "disc at {} of radius {}", x_n, r_n);
+            }
+        }
+
+
         /// The sweep over sorted disjoint stretches (the last one may cross the periodic
         /// edge) answers as a scan of every point does.
         #[test]
