@@ -89,13 +89,9 @@ impl FloorReach {
         }
         let c = crate::geometry::rem_period(x_n, w);
         let (lo, hi) = (c - h, c + h);
-        let windows = if lo < 0.0 {
-            [(0.0, hi), (lo + w, w)]
-        } else if hi >= w {
-            [(lo, w), (0.0, hi - w)]
-        } else {
-            [(lo, hi), (1.0, 0.0)]
-        };
+        // The window inside the box, and its parts wrapped from either side (empty unless the
+        // window crosses that edge; disjoint, as the window is narrower than the box).
+        let windows = [(lo.max(0.0), hi.min(w)), (lo + w, w), (0.0, hi - w)];
         self.voided.clear();
         for (a, b) in windows {
             if a <= b {
@@ -210,7 +206,6 @@ mod tests {
                 prop_assert_eq!(f.held(), reference.clone(), "disc at {} of radius {}", x_n, r_n);
             }
         }
-
 
         /// The sweep over sorted disjoint stretches (the last one may cross the periodic
         /// edge) answers as a scan of every point does.

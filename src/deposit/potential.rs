@@ -502,7 +502,8 @@ impl Potential {
             let (r_lo, r_hi) = (self.r_min, self.r_max);
             let p = &mut self.pairs[slot as usize];
             pairs::exclude_blocker(&mut p.excluded, (da, db, &frame), e.disc, r_lo, r_hi);
-            return rekey(Self::key_in(&p.excluded, (da, db, Some(frame)), lo, hi));
+            let starts = p.excluded.allowed_starts(lo, hi);
+            return rekey(Self::key_in(starts, (da, db, Some(frame))));
         }
         Outcome::Site(site)
     }
@@ -567,23 +568,23 @@ impl Potential {
     fn bin_key(&self, slot: u32, lo: f64, hi: f64) -> Option<u64> {
         let p = &self.pairs[slot as usize];
         // A pair left no radius in the bin is found so without reading its discs.
-        p.excluded.first_allowed(lo, hi)?;
+        let mut starts = p.excluded.allowed_starts(lo, hi).peekable();
+        starts.peek()?;
         let (a, b) = self.pair_discs(p);
-        Self::key_in(&p.excluded, (a, b, PairFrame::new(a, b)), lo, hi)
+        Self::key_in(starts, (a, b, PairFrame::new(a, b)))
     }
 
-    /// [`Potential::bin_key`] from the pair's exclusions, its discs and their frame
-    /// (`PairFrame::new(a, b)`, which the caller may already have).
+    /// [`Potential::bin_key`] from the starts of the pair's allowed stretches in the bin
+    /// ([`Excluded::allowed_starts`]), its discs and their frame (`PairFrame::new(a, b)`,
+    /// which the caller may already have).
     fn key_in(
-        excluded: &Excluded,
+        starts: impl Iterator<Item = f64>,
         (a, b, frame): (Disc, Disc, Option<PairFrame>),
-        lo: f64,
-        hi: f64,
     ) -> Option<u64> {
         // A stable site lies above both centres.
         let floor_key = a.y.max(b.y);
         let mut key = f64::INFINITY;
-        for r in excluded.allowed_starts(lo, hi) {
+        for r in starts {
             let site = frame.and_then(|f| f.site(r));
             let y = site.map_or(floor_key, |s| s[1] - 1e-7 * (1.0 + r));
             key = key.min(y.max(floor_key));
