@@ -157,12 +157,9 @@ impl CoverGrid {
             let Link { id, next, flags } = self.links[link as usize];
             link = next;
             if flags & need == need {
-                // The listing's unwrapped column is col − L, col or col + L.
-                let lap = match flags & (WRAP_LEFT | WRAP_RIGHT) {
-                    WRAP_LEFT => lap + 1,
-                    WRAP_RIGHT => lap - 1,
-                    _ => lap,
-                };
+                // The listing's unwrapped column is col − L, col or col + L (never both flags).
+                let lap =
+                    lap + i64::from(flags & WRAP_LEFT != 0) - i64::from(flags & WRAP_RIGHT != 0);
                 let disc = self.discs[id as usize];
                 f(Entry {
                     id,
@@ -184,7 +181,7 @@ impl CoverGrid {
         }
         let p0 = self.row(y[0]);
         let columns = self.columns(self.col(x[0]), self.col(x[1]));
-        for row in p0..=p1 {
+        for row in p0..p1 + 1 {
             // Report each image in the first cell of the query that lists it.
             let need_row = if row == p0 { 0 } else { FIRST_ROW };
             for (i, c) in columns.clone().enumerate() {
@@ -210,7 +207,7 @@ impl CoverGrid {
             return;
         }
         let p1 = self.row(y_hi).min(self.rows - 1);
-        for row in (0..=p1).rev() {
+        for row in (0..p1 + 1).rev() {
             let bound = if row == p1 {
                 f64::INFINITY
             } else {

@@ -48,7 +48,7 @@ pub(super) fn floor(v: f64) -> i64 {
 #[inline]
 pub(super) fn columns(q0: i64, q1: i64, ncols: i64) -> impl Iterator<Item = (i64, i64)> + Clone {
     let (mut col, mut lap) = (q0.rem_euclid(ncols), q0.div_euclid(ncols));
-    (q0..=q1).map(move |_| {
+    (q0..q1 + 1).map(move |_| {
         let here = (col, lap);
         col += 1;
         if col == ncols {
