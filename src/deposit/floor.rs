@@ -21,9 +21,7 @@ pub fn circle_gaps(covered: &mut Vec<(f64, f64)>, period: f64) -> Vec<(f64, f64)
             covered.push((0.0, s + l - period));
         }
     }
-    // The gaps do not depend on the order of arcs with equal starts. The starts are in
-    // `[0, period)`, where the bits of `s + 0.0` (no −0) order as the values do.
-    covered.sort_unstable_by_key(|a| (a.0 + 0.0).to_bits());
+    sort_by_start(covered, period);
     let mut gaps = Vec::new();
     let mut end = 0.0;
     for &(s, l) in covered.iter() {
@@ -42,6 +40,55 @@ pub fn circle_gaps(covered: &mut Vec<(f64, f64)>, period: f64) -> Vec<(f64, f64)
         gaps[last].1 = period + first.1;
     }
     gaps
+}
+
+/// Fewest arcs for which [`sort_by_start`] buckets them (below, one comparison sort is cheaper).
+const BUCKET_MIN: usize = 32;
+
+/// The order key of an arc start in `[0, period)`: the bits of `s + 0.0` (no −0) order as the
+/// values do.
+fn start_key(a: &(f64, f64)) -> u64 {
+    (a.0 + 0.0).to_bits()
+}
+
+/// Sort arcs `(start, length)`, starts in `[0, period)`, by start, equal starts in any order
+/// (the gaps do not depend on it). Many arcs (the floor under the whole front) go first into
+/// about one bucket each by `⌊start · n / period⌋`, which rounding keeps monotone in the
+/// start, and then each bucket is sorted on its own: linear time for spread starts, not
+/// `n log n`.
+fn sort_by_start(arcs: &mut Vec<(f64, f64)>, period: f64) {
+    let n = arcs.len();
+    if n < BUCKET_MIN {
+        arcs.sort_unstable_by_key(start_key);
+        return;
+    }
+    let scale = n as f64 / period;
+    let buckets: Vec<u32> = arcs
+        .iter()
+        .map(|a| ((a.0 * scale) as u32).min(n as u32 - 1))
+        .collect();
+    // Bucket b's arcs go to `at[b]..at[b + 1]`: counts, their running sums (the ends), then
+    // filled from the back (the starts).
+    let mut at = vec![0u32; n + 1];
+    for &b in &buckets {
+        at[b as usize] += 1;
+    }
+    for b in 1..n {
+        at[b] += at[b - 1];
+    }
+    at[n] = n as u32;
+    let mut sorted = vec![(0.0, 0.0); n];
+    for (&a, &b) in arcs.iter().zip(&buckets).rev() {
+        at[b as usize] -= 1;
+        sorted[at[b as usize] as usize] = a;
+    }
+    for b in at.windows(2) {
+        let (from, to) = (b[0] as usize, b[1] as usize);
+        if to - from > 1 {
+            sorted[from..to].sort_unstable_by_key(start_key);
+        }
+    }
+    *arcs = sorted;
 }
 
 /// Angular version of [`circle_gaps`] (period 2π).
@@ -86,6 +133,7 @@ pub fn pick(pieces: &[(f64, f64)], u: f64) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     #[test]
     fn gaps_with_wrap() {
@@ -105,6 +153,40 @@ mod tests {
             circle_gaps(&mut across, 10.0),
             vec![(3.0, 5.0), (6.0, 12.0)]
         );
+    }
+
+    proptest! {
+        /// Bucketed or not, arcs come out a permutation of the input sorted by start, however
+        /// the starts cluster (tied, at 0, next to the period, −0).
+        #[test]
+        fn sort_by_start_sorts(
+            starts in proptest::collection::vec((0usize..4, 0.0f64..1.0), 0..300),
+            period in 0.5f64..200.0,
+        ) {
+            let mut arcs: Vec<(f64, f64)> = starts
+                .iter()
+                .enumerate()
+                .map(|(i, &(kind, u))| {
+                    let s = match kind {
+                        0 => u * period,
+                        1 => (u * 4.0).floor() * 0.25 * period,
+                        2 => -0.0,
+                        _ => period * (1.0 - f64::EPSILON),
+                    };
+                    (s, i as f64)
+                })
+                .collect();
+            let mut want = arcs.clone();
+            sort_by_start(&mut arcs, period);
+            prop_assert!(arcs.windows(2).all(|w| w[0].0 <= w[1].0));
+            let mut got = arcs.clone();
+            got.sort_by(|a, b| a.1.total_cmp(&b.1));
+            want.sort_by(|a, b| a.1.total_cmp(&b.1));
+            prop_assert_eq!(
+                got.iter().map(|a| a.0.to_bits()).collect::<Vec<_>>(),
+                want.iter().map(|a| a.0.to_bits()).collect::<Vec<_>>()
+            );
+        }
     }
 
     #[test]
