@@ -22,7 +22,7 @@ pub fn circle_gaps(covered: &mut Vec<(f64, f64)>, period: f64) -> Vec<(f64, f64)
         }
     }
     sort_by_start(covered, period);
-    let mut gaps = Vec::new();
+    let mut gaps = Vec::with_capacity(covered.len() + 1);
     let mut end = 0.0;
     for &(s, l) in covered.iter() {
         if s > end {
