@@ -9,12 +9,13 @@
 //! region is taken to extend from the floor to `y → +∞`, so the test is on x only). Removing
 //! discs from the front never voids one: it does not change the unbounded face.
 
-use std::collections::btree_map::{self, BTreeMap};
-use std::iter::Peekable;
+/// The radius of a voided proof left in place ([`FloorReach::disc_added`]): no disc is that
+/// small, so it answers no sweep.
+const VOIDED: f64 = f64::NEG_INFINITY;
 
 #[derive(Clone, Copy, Debug)]
 struct Proof {
-    /// Largest radius the point is known reachable for.
+    /// Largest radius the point is known reachable for ([`VOIDED`] when voided).
     r: f64,
     /// Abscissa range of the proof's path (unwrapped frame, `x0 ≤ x1`).
     x0: f64,
@@ -25,13 +26,15 @@ struct Proof {
 #[derive(Debug)]
 pub struct FloorReach {
     width: f64,
-    /// Keyed by the bits of the canonical abscissa in `[0, L)` (order-preserving for x ≥ 0).
-    points: BTreeMap<u64, Proof>,
+    /// Keyed by the bits of the canonical abscissa in `[0, L)` (order-preserving for x ≥ 0),
+    /// sorted by key: a sweep reads them in order from one array (they are found far less
+    /// often than asked about). Voided proofs stay in place until they are half of it.
+    points: Vec<(u64, Proof)>,
+    /// How many of `points` are voided.
+    voided: usize,
     /// Upper bound, over the points held, of how far (in x) from its point a proof's voiding
     /// region reaches before the new disc's radius is added: `max(x − x0, x1 − x, 0) + r`.
     reach: f64,
-    /// Scratch list of the keys a new disc voids.
-    voided: Vec<u64>,
 }
 
 impl FloorReach {
@@ -39,9 +42,9 @@ impl FloorReach {
     pub fn new(width: f64) -> Self {
         Self {
             width,
-            points: BTreeMap::new(),
+            points: Vec::new(),
+            voided: 0,
             reach: 0.0,
-            voided: Vec::new(),
         }
     }
 
@@ -52,7 +55,7 @@ impl FloorReach {
         Sweep {
             reach: self,
             r,
-            ahead: self.points.iter().peekable(),
+            next: 0,
         }
     }
 
@@ -61,10 +64,16 @@ impl FloorReach {
     pub fn insert(&mut self, x: f64, r: f64, x0: f64, x1: f64) {
         self.reach = self.reach.max((x - x0).max(x1 - x).max(0.0) + r);
         let x = crate::geometry::rem_period(x, self.width);
-        let p = Proof { r, x0, x1 };
-        let e = self.points.entry(x.to_bits()).or_insert(p);
-        if r > e.r {
-            *e = p;
+        let (k, p) = (x.to_bits(), Proof { r, x0, x1 });
+        match self.points.binary_search_by_key(&k, |e| e.0) {
+            Ok(i) if r > self.points[i].1.r => {
+                if self.points[i].1.r == VOIDED {
+                    self.voided -= 1;
+                }
+                self.points[i].1 = p;
+            }
+            Ok(_) => {}
+            Err(i) => self.points.insert(i, (k, p)),
         }
     }
 
@@ -84,7 +93,8 @@ impl FloorReach {
         };
         let h = self.reach + r_n + 1e-9 * w;
         if 2.0 * h >= w {
-            self.points.retain(|_, p| !voids(p));
+            self.points.retain(|(_, p)| p.r != VOIDED && !voids(p));
+            self.voided = 0;
             return;
         }
         let c = crate::geometry::rem_period(x_n, w);
@@ -92,26 +102,31 @@ impl FloorReach {
         // The window inside the box, and its parts wrapped from either side (empty unless the
         // window crosses that edge; disjoint, as the window is narrower than the box).
         let windows = [(lo.max(0.0), hi.min(w)), (lo + w, w), (0.0, hi - w)];
-        self.voided.clear();
         for (a, b) in windows {
             if a <= b {
-                let keys = (a + 0.0).to_bits()..=b.to_bits();
-                self.voided.extend(
-                    self.points
-                        .range(keys)
-                        .filter(|(_, p)| voids(p))
-                        .map(|(&k, _)| k),
-                );
+                let (lo, hi) = ((a + 0.0).to_bits(), b.to_bits());
+                let from = self.points.partition_point(|e| e.0 < lo);
+                for (k, p) in &mut self.points[from..] {
+                    if *k > hi {
+                        break;
+                    }
+                    if p.r != VOIDED && voids(p) {
+                        p.r = VOIDED;
+                        self.voided += 1;
+                    }
+                }
             }
         }
-        for k in &self.voided {
-            self.points.remove(k);
+        if 2 * self.voided > self.points.len() {
+            self.points.retain(|(_, p)| p.r != VOIDED);
+            self.voided = 0;
         }
     }
 
     /// Forget everything (the floor phase is over).
     pub fn clear(&mut self) {
         self.points.clear();
+        self.voided = 0;
         self.reach = 0.0;
     }
 }
@@ -121,8 +136,8 @@ impl FloorReach {
 pub struct Sweep<'a> {
     reach: &'a FloorReach,
     r: f64,
-    /// The points at or right of the last stretch asked.
-    ahead: Peekable<btree_map::Iter<'a, u64, Proof>>,
+    /// Index of the first point at or right of the last stretch asked.
+    next: usize,
 }
 
 impl Sweep<'_> {
@@ -131,21 +146,29 @@ impl Sweep<'_> {
     pub fn known(&mut self, a: f64, b: f64) -> bool {
         let (w, r) = (self.reach.width, self.r);
         let (lo, hi) = (a.max(0.0).to_bits(), b.min(w).to_bits());
-        while self.ahead.next_if(|&(&k, _)| k < lo).is_some() {}
+        let points = &self.reach.points;
+        while points.get(self.next).is_some_and(|e| e.0 < lo) {
+            self.next += 1;
+        }
         let mut hit = false;
-        while let Some((_, p)) = self.ahead.next_if(|&(&k, _)| k <= hi) {
+        while let Some((k, p)) = points.get(self.next) {
+            if *k > hi {
+                break;
+            }
+            self.next += 1;
             if p.r >= r {
                 hit = true;
                 break;
             }
         }
         // Only the stretch across the periodic edge reaches back to the points from 0.
-        hit || (b > w
-            && self
-                .reach
-                .points
-                .range(..=(b - w).to_bits())
-                .any(|(_, p)| p.r >= r))
+        hit || (b > w && {
+            let end = (b - w).to_bits();
+            points
+                .iter()
+                .take_while(|e| e.0 <= end)
+                .any(|(_, p)| p.r >= r)
+        })
     }
 }
 
@@ -164,7 +187,8 @@ mod tests {
         fn held(&self) -> Vec<(u64, f64, f64, f64)> {
             self.points
                 .iter()
-                .map(|(&k, p)| (k, p.r, p.x0, p.x1))
+                .filter(|e| e.1.r != VOIDED)
+                .map(|&(k, p)| (k, p.r, p.x0, p.x1))
                 .collect()
         }
     }
@@ -181,12 +205,15 @@ mod tests {
     proptest! {
         /// A new disc voids exactly the proofs whose path range, widened by both radii, holds
         /// one of its images, as a test of every point says (paths up to a box wide, either
-        /// side of their point, across the periodic edge).
+        /// side of their point, across the periodic edge); points found again between discs,
+        /// some where a voided one was, are held as a fresh map would hold them, and a sweep
+        /// sees exactly the points held.
         #[test]
         fn disc_added_voids_as_a_scan_of_every_point(
             proofs in proptest::collection::vec(
                 (0.0..10.0f64, 0.05..0.5f64, 0.0..4.0f64, 0.0..4.0f64, 0u8..4), 0..40),
             discs in proptest::collection::vec((-12.0..22.0f64, 0.05..0.6f64), 1..12),
+            again in proptest::collection::vec((0usize..40, 0.05..0.5f64), 0..12),
         ) {
             let w = 10.0;
             let mut f = FloorReach::new(w);
@@ -199,11 +226,25 @@ mod tests {
                 };
                 f.insert(x, r, x - left, x + right);
             }
+            let xs: Vec<f64> = f.held().iter().map(|p| f64::from_bits(p.0)).collect();
             let mut reference = f.held();
-            for (x_n, r_n) in discs {
+            for (i, (x_n, r_n)) in discs.into_iter().enumerate() {
                 f.disc_added(x_n, r_n);
                 voided_by_scan(&mut reference, w, x_n, r_n);
                 prop_assert_eq!(f.held(), reference.clone(), "disc at {} of radius {}", x_n, r_n);
+                if let (Some(&(which, r)), false) = (again.get(i), xs.is_empty()) {
+                    let x = xs[which % xs.len()];
+                    f.insert(x, r, x, x);
+                    let k = x.to_bits();
+                    match reference.binary_search_by_key(&k, |p| p.0) {
+                        Ok(j) if r > reference[j].1 => reference[j] = (k, r, x, x),
+                        Ok(_) => {}
+                        Err(j) => reference.insert(j, (k, r, x, x)),
+                    }
+                    prop_assert_eq!(f.held(), reference.clone(), "found again at {}", x);
+                }
+                let known = reference.iter().any(|p| p.1 >= 0.25);
+                prop_assert_eq!(f.sweep(0.25).known(0.0, w), known);
             }
         }
 
