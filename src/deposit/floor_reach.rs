@@ -50,7 +50,7 @@ impl FloorReach {
 
     /// Which floor stretches hold a point known reachable for radius `r`, asked from left to
     /// right ([`Sweep::known`]): one pass over the points for all of a floor's stretches
-    /// instead of one tree search per stretch.
+    /// instead of one search per stretch.
     pub fn sweep(&self, r: f64) -> Sweep<'_> {
         Sweep {
             reach: self,
