@@ -32,6 +32,8 @@ pub struct FloorReach {
     points: Vec<(u64, Proof)>,
     /// How many of `points` are voided.
     voided: usize,
+    /// Scratch list of the points an insertion adds.
+    fresh: Vec<(u64, Proof)>,
     /// Upper bound, over the points held, of how far (in x) from its point a proof's voiding
     /// region reaches before the new disc's radius is added: `max(x − x0, x1 − x, 0) + r`.
     reach: f64,
@@ -44,6 +46,7 @@ impl FloorReach {
             width,
             points: Vec::new(),
             voided: 0,
+            fresh: Vec::new(),
             reach: 0.0,
         }
     }
@@ -59,22 +62,58 @@ impl FloorReach {
         }
     }
 
-    /// Remember that the floor point `x` is reachable for radius `r`, proved by a path spanning
-    /// abscissae `[x0, x1]` (same frame as `x`).
-    pub fn insert(&mut self, x: f64, r: f64, x0: f64, x1: f64) {
-        self.reach = self.reach.max((x - x0).max(x1 - x).max(0.0) + r);
-        let x = crate::geometry::rem_period(x, self.width);
-        let (k, p) = (x.to_bits(), Proof { r, x0, x1 });
-        match self.points.binary_search_by_key(&k, |e| e.0) {
-            Ok(i) if r > self.points[i].1.r => {
-                if self.points[i].1.r == VOIDED {
-                    self.voided -= 1;
-                }
-                self.points[i].1 = p;
-            }
-            Ok(_) => {}
-            Err(i) => self.points.insert(i, (k, p)),
+    /// Remember that the floor points `x` of `proofs`, given as `(x, x0, x1)`, are reachable for
+    /// radius `r`, each proved by a path spanning abscissae `[x0, x1]` (same frame as `x`). A
+    /// point already held keeps its proof unless `r` is larger; of equal points in `proofs`,
+    /// the first counts. The new points go in by one pass from the back, so each held point
+    /// moves once, not once per new point before it.
+    pub fn insert_all(&mut self, r: f64, proofs: impl IntoIterator<Item = (f64, f64, f64)>) {
+        let mut new = std::mem::take(&mut self.fresh);
+        new.clear();
+        for (x, x0, x1) in proofs {
+            self.reach = self.reach.max((x - x0).max(x1 - x).max(0.0) + r);
+            let x = crate::geometry::rem_period(x, self.width);
+            new.push((x.to_bits(), Proof { r, x0, x1 }));
         }
+        new.sort_by_key(|e| e.0);
+        new.dedup_by_key(|e| e.0);
+        new.retain(
+            |&(k, p)| match self.points.binary_search_by_key(&k, |e| e.0) {
+                Ok(i) => {
+                    let held = &mut self.points[i].1;
+                    if r > held.r {
+                        if held.r == VOIDED {
+                            self.voided -= 1;
+                        }
+                        *held = p;
+                    }
+                    false
+                }
+                Err(_) => true,
+            },
+        );
+        let unplaced = self.points.len();
+        self.points.resize(
+            unplaced + new.len(),
+            (
+                0,
+                Proof {
+                    r,
+                    x0: 0.0,
+                    x1: 0.0,
+                },
+            ),
+        );
+        // Held points from `end` on are in their places; the j-th new point goes after the
+        // held points below it and the j new points before it.
+        let mut end = unplaced;
+        for (j, &e) in new.iter().enumerate().rev() {
+            let at = self.points[..end].partition_point(|h| h.0 < e.0);
+            self.points.copy_within(at..end, at + j + 1);
+            self.points[at + j] = e;
+            end = at;
+        }
+        self.fresh = new;
     }
 
     /// A disc of radius `r_n` was placed at abscissa `x_n`: forget every proof it may void.
@@ -178,6 +217,11 @@ mod tests {
     use proptest::prelude::*;
 
     impl FloorReach {
+        /// One proof remembered alone.
+        fn insert(&mut self, x: f64, r: f64, x0: f64, x1: f64) {
+            self.insert_all(r, [(x, x0, x1)]);
+        }
+
         /// One stretch asked alone.
         fn sweep_known(&self, a: f64, b: f64, r: f64) -> bool {
             self.sweep(r).known(a, b)
@@ -245,6 +289,55 @@ mod tests {
                 }
                 let known = reference.iter().any(|p| p.1 >= 0.25);
                 prop_assert_eq!(f.sweep(0.25).known(0.0, w), known);
+            }
+        }
+
+        /// A batch of proofs is held as inserting them one after another into a map would
+        /// hold it: new points in key order, a held point replaced only by a larger radius,
+        /// the first of equal new points counting (some new points equal held ones or each
+        /// other, some held ones are voided first).
+        #[test]
+        fn insert_all_is_one_insert_after_another(
+            held in proptest::collection::vec((0u32..60, 0.05..0.5f64), 0..30),
+            void_at in proptest::option::of(0.0..10.0f64),
+            batches in proptest::collection::vec(
+                (0.05..0.5f64, proptest::collection::vec((0u32..60, 0.0..0.3f64), 0..12)),
+                1..5),
+        ) {
+            let w = 10.0;
+            let grid = |i: u32| f64::from(i) * w / 60.0;
+            let mut f = FloorReach::new(w);
+            type Map = std::collections::BTreeMap<u64, (f64, f64, f64)>;
+            let one = |map: &mut Map, x: f64, r: f64, x0: f64, x1: f64| {
+                let e = map.entry(x.to_bits()).or_insert((r, x0, x1));
+                if r > e.0 {
+                    *e = (r, x0, x1);
+                }
+            };
+            let mut map = Map::new();
+            for &(i, r) in &held {
+                let x = grid(i);
+                f.insert(x, r, x, x);
+                one(&mut map, x, r, x, x);
+            }
+            if let Some(x_n) = void_at {
+                f.disc_added(x_n, 0.3);
+                let mut reference: Vec<_> =
+                    map.iter().map(|(&k, &(r, x0, x1))| (k, r, x0, x1)).collect();
+                voided_by_scan(&mut reference, w, x_n, 0.3);
+                map = reference.into_iter().map(|(k, r, x0, x1)| (k, (r, x0, x1))).collect();
+            }
+            for (r, proofs) in batches {
+                let batch: Vec<(f64, f64, f64)> = proofs
+                    .iter()
+                    .map(|&(i, half)| (grid(i), grid(i) - half, grid(i) + half))
+                    .collect();
+                f.insert_all(r, batch.iter().copied());
+                for &(x, x0, x1) in &batch {
+                    one(&mut map, x, r, x0, x1);
+                }
+                let want: Vec<_> = map.iter().map(|(&k, &(r, x0, x1))| (k, r, x0, x1)).collect();
+                prop_assert_eq!(f.held(), want);
             }
         }
 

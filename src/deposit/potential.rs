@@ -416,9 +416,8 @@ impl Potential {
             })
             .collect();
         self.scratch.covered = covered;
-        for (x, [x0, x1]) in proofs {
-            self.floor_reach.insert(x, r, x0, x1);
-        }
+        self.floor_reach
+            .insert_all(r, proofs.into_iter().map(|(x, [x0, x1])| (x, x0, x1)));
         for (a, b) in dead {
             self.add_dead_floor(a, b, r);
         }
