@@ -92,21 +92,11 @@ impl FloorReach {
                 Err(_) => true,
             },
         );
-        let unplaced = self.points.len();
-        self.points.resize(
-            unplaced + new.len(),
-            (
-                0,
-                Proof {
-                    r,
-                    x0: 0.0,
-                    x1: 0.0,
-                },
-            ),
-        );
-        // Held points from `end` on are in their places; the j-th new point goes after the
-        // held points below it and the j new points before it.
-        let mut end = unplaced;
+        // The array grows by the new points' count (their copies are overwritten). Held points
+        // from `end` on are in their places; the j-th new point goes after the held points
+        // below it and the j new points before it.
+        let mut end = self.points.len();
+        self.points.extend_from_slice(&new);
         for (j, &e) in new.iter().enumerate().rev() {
             let at = self.points[..end].partition_point(|h| h.0 < e.0);
             self.points.copy_within(at..end, at + j + 1);
@@ -143,10 +133,10 @@ impl FloorReach {
         let windows = [(lo.max(0.0), hi.min(w)), (lo + w, w), (0.0, hi - w)];
         for (a, b) in windows {
             if a <= b {
-                let (lo, hi) = ((a + 0.0).to_bits(), b.to_bits());
-                let from = self.points.partition_point(|e| e.0 < lo);
+                let (ka, kb) = ((a + 0.0).to_bits(), b.to_bits());
+                let from = self.points.partition_point(|e| e.0 < ka);
                 for (k, p) in &mut self.points[from..] {
-                    if *k > hi {
+                    if *k > kb {
                         break;
                     }
                     if p.r != VOIDED && voids(p) {
