@@ -11,6 +11,7 @@ mod sample;
 
 use polypack::deposit::circle::{floor_exclusion, is_stable, pair_site};
 use polypack::deposit::floor::{canonical_pieces, circle_gaps, pick};
+use polypack::deposit::potential::floor_tries;
 use polypack::deposit::{Deposition, Protocol};
 use polypack::geometry::{Disc, PeriodicBox, Support};
 use polypack::psd::Spacing;
@@ -20,6 +21,8 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 struct Brute {
     width: f64,
     tol: f64,
+    /// The engine's floor draws tried before it enumerates the floor.
+    floor_tries: usize,
     discs: Vec<Disc>,
 }
 
@@ -279,6 +282,22 @@ impl Brute {
             .collect();
         let pieces = canonical_pieces(&gaps, self.width);
         if !pieces.is_empty() {
+            // The engine's draw: a few abscissae uniform over the box, the first free and
+            // reachable one taken, else one drawn by length over the free reachable floor.
+            for _ in 0..self.floor_tries {
+                let x = rng::uniform(rng) * self.width;
+                let free = self.discs.iter().all(|l| {
+                    floor_exclusion(*l, r).is_none_or(|w| {
+                        [-1.0, 0.0, 1.0].iter().all(|&k| {
+                            let c = l.x + k * self.width;
+                            c + w < x || c - w > x
+                        })
+                    })
+                });
+                if free && arr.is_outer(arr.floor_containing(x.rem_euclid(self.width))) {
+                    return Some(([bx.wrap(x), r], None));
+                }
+            }
             let x = pick(&pieces, rng::uniform(rng)).unwrap();
             return Some(([bx.wrap(x), r], None));
         }
@@ -345,9 +364,11 @@ fn compare_spaced(
     let (d, rng_fast) = sample::diameters(span, a, b, spacing, n, seed).unwrap();
     let mut rng_brute = rng_fast.clone();
     let d_min = d.iter().copied().fold(f64::INFINITY, f64::min);
+    let d_max = d.iter().copied().fold(0.0, f64::max);
     let mut brute = Brute {
         width,
         tol: 1e-9 * d_min,
+        floor_tries: floor_tries(width, 0.5 * d_max),
         discs: Vec::new(),
     };
     let fast = Deposition::with_diameters(Protocol::Potential, width, d.clone(), rng_fast);
@@ -385,8 +406,9 @@ fn compare_spaced(
     d.len()
 }
 
-/// A case the property test drew (large-favouring shape, s ≈ 0.97, a 7.5 d_max box): under the
-/// SPEC's strict stability rule disc 119 has no stable, free, reachable site, and the brute
+/// The shape of a case the property test drew (large-favouring, s ≈ 0.97, a 7.5 d_max box),
+/// with a seed found by trying seeds 0–399 (16, 79, 177, 251 and 350 end early): under the
+/// SPEC's strict stability rule disc 38 has no stable, free, reachable site, and the brute
 /// force agrees with the engine on every disc before it and on that.
 #[test]
 fn no_site_agrees_with_brute_force() {
@@ -397,9 +419,9 @@ fn no_site_agrees_with_brute_force() {
         0.6333622859275602,
         120,
         7.472073571523583,
-        979505954814726751,
+        350,
     );
-    assert_eq!(placed, 119);
+    assert_eq!(placed, 38);
 }
 
 #[test]

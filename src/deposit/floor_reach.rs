@@ -62,6 +62,18 @@ impl FloorReach {
         }
     }
 
+    /// Whether some point of the one stretch `[a, b]` (`a` in `[0, L)`, `b ≤ a + L`) is known
+    /// reachable for radius `r` ([`Sweep::known`], from the first point at or right of `a`).
+    pub fn known(&self, a: f64, b: f64, r: f64) -> bool {
+        let lo = a.max(0.0).to_bits();
+        Sweep {
+            reach: self,
+            r,
+            next: self.points.partition_point(|e| e.0 < lo),
+        }
+        .known(a, b)
+    }
+
     /// Remember that the floor points `x` of `proofs`, given as `(x, x0, x1)`, are reachable for
     /// radius `r`, each proved by a path spanning abscissae `[x0, x1]` (same frame as `x`). A
     /// point already held keeps its proof unless `r` is larger; of equal points in `proofs`,

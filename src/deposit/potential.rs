@@ -17,9 +17,13 @@
 //!   arc of each new disc is walked: its new faces are found whole at once, and the discs
 //!   that border nothing else leave the front. A disc the checks miss stays in the front: it
 //!   is a real obstacle, so walks stay exact, and a site on it is never reachable.
-//! - **Floor.** While the floor is open, every placement enumerates the free floor stretches;
-//!   stretches found unreachable are remembered for ever, and floor points found reachable are
-//!   remembered until a new disc comes near their proof ([`super::floor_reach`]).
+//! - **Floor.** While the floor is open, a placement first draws a few abscissae uniformly over
+//!   the box ([`floor_tries`]) and takes the first that is free and reachable, which needs a
+//!   look around that point only. When none is, it enumerates the free floor stretches and
+//!   draws by length over the reachable ones; either way the position is uniform over the free
+//!   reachable floor. Stretches found unreachable are remembered for ever, and floor points
+//!   found reachable are remembered until a new disc comes near their proof
+//!   ([`super::floor_reach`]).
 //! - **Pairs.** Every pair of front discs close enough to hold a disc between them is a
 //!   candidate, with the set of radii for which it provably cannot ([`super::pairs`]). The radius
 //!   range of the sample is cut into geometric bins; each bin keeps the pairs that may serve it
@@ -50,10 +54,30 @@ use std::f64::consts::TAU;
 const BIN_RATIO: f64 = 1.15;
 /// Most search bins.
 const MAX_BINS: usize = 64;
+/// How many floor abscissae are drawn uniformly over a box of width `width` for one disc
+/// (largest radius `r_max`), each taken if it is free and reachable, before the free
+/// reachable floor is enumerated and drawn from by its length ([`floor::pick`], with one draw
+/// more). Either way the position is uniform over the free reachable floor. A try costs a look
+/// around one point, the enumeration a pass over the whole floor, about one disc per `2 r_max`
+/// of width: so the tries grow with the width, as that pass does.
+pub fn floor_tries(width: f64, r_max: f64) -> usize {
+    16 + (width / (2.0 * r_max)) as usize
+}
 /// Dead floor stretches looked at (leftwards) for one floor point.
 const DEAD_SCAN: usize = 8;
 /// Placements between two purges of dead heap entries.
 const PURGE_EVERY: usize = 256;
+
+/// How a free floor stretch not known to hold a reachable point was judged
+/// ([`Potential::judge_floor`]).
+enum Floor {
+    /// Inside a stretch already found dead.
+    KnownDead,
+    /// Reachable: the proof's floor point and the abscissa range `(x, x0, x1)` of its path.
+    Proved((f64, f64, f64)),
+    /// Found dead now.
+    FoundDead,
+}
 
 #[derive(Debug)]
 struct Pair {
@@ -217,6 +241,8 @@ pub struct Potential {
     /// How many of `dead_floor`'s stretches cross the periodic edge (end beyond L).
     dead_floor_wrapping: usize,
     floor_reach: FloorReach,
+    /// Floor draws tried before the floor is enumerated ([`floor_tries`]).
+    floor_tries: usize,
     /// Angles on front discs' dilated circles (at r_min) known to lie on bounded faces.
     bounded: Bounded,
     bins: Vec<Bin>,
@@ -281,6 +307,7 @@ impl Potential {
             dead_floor: BTreeMap::new(),
             dead_floor_wrapping: 0,
             floor_reach: FloorReach::new(width),
+            floor_tries: floor_tries(width, r_max),
             bounded: HashMap::new(),
             bins,
             pairs: Vec::new(),
@@ -396,19 +423,13 @@ impl Potential {
                 if self.front.is_empty() || reach.known(a, b) {
                     return true;
                 }
-                if self.floor_dead(rem_period(0.5 * (a + b), self.width), r) {
-                    return false;
-                }
-                if let Some(x) = walker.floor_stretch_free(a, b) {
-                    proofs.push((x, [x, x]));
-                    return true;
-                }
-                match walker.walk_span(Start::Floor { x: a }, &mut visited) {
-                    (Reach::Outer, span) => {
-                        proofs.push((a, span));
+                match self.judge_floor(&walker, a, b, r, &mut visited) {
+                    Floor::KnownDead => false,
+                    Floor::Proved(proof) => {
+                        proofs.push(proof);
                         true
                     }
-                    _ => {
+                    Floor::FoundDead => {
                         dead.push((a, b));
                         false
                     }
@@ -416,8 +437,7 @@ impl Potential {
             })
             .collect();
         self.scratch.covered = covered;
-        self.floor_reach
-            .insert_all(r, proofs.into_iter().map(|(x, [x0, x1])| (x, x0, x1)));
+        self.floor_reach.insert_all(r, proofs);
         for (a, b) in dead {
             self.add_dead_floor(a, b, r);
         }
@@ -428,20 +448,39 @@ impl Potential {
         if r >= self.floor_shut {
             return None;
         }
-        let pieces = self.floor_pieces(r);
-        if pieces.is_empty() {
-            // Free reachable floor only shrinks with r and with time: none at r means none for
-            // a disc as large or larger ever again, and none at r_min none at all.
-            self.floor_shut = r;
-            if r > self.r_min && self.floor_pieces(self.r_min).is_empty() {
-                self.floor_shut = self.r_min;
+        // The draws come from a copy of the generator, kept only if the disc goes to the
+        // floor: with no free reachable floor nothing is drawn, whether or not a draw was
+        // tried first.
+        let mut draws = rng.clone();
+        let mut x = None;
+        for _ in 0..self.floor_tries {
+            let t = rng::uniform(&mut draws) * self.width;
+            if self.floor_point_open(t, r) {
+                x = Some(t);
+                break;
             }
-            if self.floor_shut <= self.r_min {
-                self.floor_reach.clear();
-            }
-            return None;
         }
-        let x = floor::pick(&pieces, rng::uniform(rng))?;
+        let x = match x {
+            Some(x) => x,
+            None => {
+                let pieces = self.floor_pieces(r);
+                if pieces.is_empty() {
+                    // Free reachable floor only shrinks with r and with time: none at r means
+                    // none for a disc as large or larger ever again, and none at r_min none at
+                    // all.
+                    self.floor_shut = r;
+                    if r > self.r_min && self.floor_pieces(self.r_min).is_empty() {
+                        self.floor_shut = self.r_min;
+                    }
+                    if self.floor_shut <= self.r_min {
+                        self.floor_reach.clear();
+                    }
+                    return None;
+                }
+                floor::pick(&pieces, rng::uniform(&mut draws))?
+            }
+        };
+        *rng = draws;
         Some(Placement {
             disc: Disc {
                 x: self.wrap(x),
@@ -450,6 +489,97 @@ impl Potential {
             },
             supports: [Some(Support::Floor), None],
         })
+    }
+
+    /// Whether the free floor stretch `(a, b)` at radius `r` (`a` in `[0, L)`, `b ≤ a + L`), not
+    /// known to hold a reachable point, is reachable: known dead, or decided now by a free
+    /// vertical ray or a walk from its left end.
+    fn judge_floor(
+        &self,
+        walker: &Walker<'_>,
+        a: f64,
+        b: f64,
+        r: f64,
+        visited: &mut Vec<(u32, f64)>,
+    ) -> Floor {
+        if self.floor_dead(rem_period(0.5 * (a + b), self.width), r) {
+            return Floor::KnownDead;
+        }
+        if let Some(x) = walker.floor_stretch_free(a, b) {
+            return Floor::Proved((x, x, x));
+        }
+        match walker.walk_span(Start::Floor { x: a }, visited) {
+            (Reach::Outer, [x0, x1]) => Floor::Proved((a, x0, x1)),
+            _ => Floor::FoundDead,
+        }
+    }
+
+    /// The free floor stretch `(a, b)` (`a < x < b`, in the frame of `x`) that holds the floor
+    /// point `x` for a disc of radius `r`, or `None` if a front disc covers `x` (its floor
+    /// exclusion, ends included). Found in windows of growing width around `x`: a covered
+    /// stretch that ends within `d` of `x` belongs to a disc within `d + r + r_max` of it.
+    /// With nothing covered anywhere, `(0, L)`, as [`floor::circle_gaps`] gives it.
+    fn floor_stretch_at(&self, x: f64, r: f64) -> Option<(f64, f64)> {
+        let mut d = 2.0 * (r + self.r_max);
+        loop {
+            let (mut a, mut b) = (f64::NEG_INFINITY, f64::INFINITY);
+            let covered = self.front.any_rect([x - d, x + d], [0.0, r], r, |e| {
+                let Some(w) = circle::floor_exclusion(e.disc, r) else {
+                    return false;
+                };
+                let (lo, hi) = (e.disc.x - w, e.disc.x + w);
+                if hi < x {
+                    a = a.max(hi);
+                } else if lo > x {
+                    b = b.min(lo);
+                } else {
+                    return true;
+                }
+                false
+            });
+            if covered {
+                return None;
+            }
+            if a >= x - d && b <= x + d {
+                return Some((a, b));
+            }
+            // A window a box wide on either side holds an image of every covered stretch on
+            // each side of `x`.
+            if d >= self.width {
+                return Some((0.0, self.width));
+            }
+            d *= 2.0;
+        }
+    }
+
+    /// Whether the floor point `x` (in `[0, L]`) is free and reachable for a disc of radius
+    /// `r`; a stretch found reachable or dead on the way is remembered.
+    fn floor_point_open(&mut self, x: f64, r: f64) -> bool {
+        let Some((a, b)) = self.floor_stretch_at(x, r) else {
+            return false;
+        };
+        if self.front.is_empty() {
+            return true;
+        }
+        let (a, b) = if a < 0.0 {
+            (a + self.width, b + self.width)
+        } else {
+            (a, b)
+        };
+        if self.floor_reach.known(a, b, r) {
+            return true;
+        }
+        match self.judge_floor(&self.walker(r), a, b, r, &mut Vec::new()) {
+            Floor::KnownDead => false,
+            Floor::Proved(proof) => {
+                self.floor_reach.insert_all(r, [proof]);
+                true
+            }
+            Floor::FoundDead => {
+                self.add_dead_floor(a, b, r);
+                false
+            }
+        }
     }
 
     /// The boundary walker for radius `r` over the front, stopping at known bounded points.
@@ -947,5 +1077,63 @@ mod tests {
         assert!(q.floor_dead(0.6, 0.04) && q.floor_dead(0.2, 0.05));
         q.add_dead_floor(98.0, 99.9, 0.01);
         assert_eq!(q.dead_floor_wrapping, 1);
+    }
+
+    proptest::proptest! {
+        /// The stretch found around one floor point is the gap of the whole floor's union of
+        /// floor exclusions that holds it (to rounding, which the union's wrapping to the box
+        /// may change), and a covered point is covered there: beds of a few to 80 discs in
+        /// boxes 5 to 80 largest radii wide, sparse and full floors, points across the box.
+        #[test]
+        fn floor_stretch_is_the_gap_holding_the_point(
+            seed in proptest::prelude::any::<u64>(),
+            n in 0usize..80,
+            width in 2.5f64..40.0,
+            r in 0.02f64..0.5,
+            us in proptest::collection::vec(0.0f64..1.0, 1..16),
+        ) {
+            let mut rng = rng::from_seed(seed);
+            let mut p = Potential::new(width, 0.02, 0.5);
+            for _ in 0..n {
+                if p.place(0.02 + 0.48 * rng::uniform(&mut rng), &mut rng).is_none() {
+                    break;
+                }
+            }
+            let mut covered = Vec::new();
+            p.front.for_each_in_band(0.0, r, r, |e| {
+                if let Some(w) = circle::floor_exclusion(e.disc, r) {
+                    covered.push((e.disc.x - w, 2.0 * w));
+                }
+            });
+            let gaps = floor::circle_gaps(&mut covered, width);
+            let eps = 1e-9 * width;
+            for u in us {
+                let x = u * width;
+                let near_end = gaps.iter().any(|&(a, b)| {
+                    [a, b, a - width, b - width].iter().any(|&e| (e - x).abs() < eps)
+                });
+                if near_end {
+                    continue;
+                }
+                let holding = gaps.iter().find_map(|&(a, b)| {
+                    [0.0, -width]
+                        .into_iter()
+                        .find(|&s| a + s < x && x < b + s)
+                        .map(|s| (a + s, b + s))
+                });
+                match (p.floor_stretch_at(x, r), holding) {
+                    (None, None) => {}
+                    (Some((a, b)), Some((ga, gb))) => {
+                        proptest::prop_assert!(
+                            (a - ga).abs() < eps && (b - gb).abs() < eps,
+                            "x {x}: found ({a}, {b}), gap ({ga}, {gb})"
+                        );
+                    }
+                    (found, gap) => {
+                        proptest::prop_assert!(false, "x {x}: found {found:?}, gap {gap:?}")
+                    }
+                }
+            }
+        }
     }
 }
