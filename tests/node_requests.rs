@@ -170,6 +170,8 @@ fn full_queue_rejects_with_busy_and_queued_runs_complete() {
     rt.block_on(async {
         let (z, _sub, rx) = common::client(&config).await;
         let mut inbox = common::Inbox::new(rx, &ns);
+        // The third is rejected the moment it comes: make sure its status can come back.
+        common::round_trip(&z, &mut inbox, Duration::from_secs(20)).await;
         let mut first = common::small_request("first", 20_000);
         first.width = 60.0;
         common::put(&z, &ns, Topic::Request, &first.encode());

@@ -147,6 +147,19 @@ impl Inbox {
         end: impl Fn(&RunStatus) -> bool,
         timeout: Duration,
     ) -> Vec<RunStatus> {
+        match self.try_until(id, end, timeout).await {
+            Ok(mine) => mine,
+            Err(mine) => panic!("no final status for {id:?} within {timeout:?}; got {mine:?}"),
+        }
+    }
+
+    /// [`Inbox::until`], or after `timeout` the statuses of `id` received by then.
+    pub async fn try_until(
+        &mut self,
+        id: &str,
+        end: impl Fn(&RunStatus) -> bool,
+        timeout: Duration,
+    ) -> Result<Vec<RunStatus>, Vec<RunStatus>> {
         let start = Instant::now();
         loop {
             let mine: Vec<RunStatus> = self
@@ -156,12 +169,11 @@ impl Inbox {
                 .cloned()
                 .collect();
             if let Some(k) = mine.iter().position(&end) {
-                return mine[..=k].to_vec();
+                return Ok(mine[..=k].to_vec());
             }
-            assert!(
-                start.elapsed() < timeout,
-                "no final status for {id:?} within {timeout:?}; got {mine:?}"
-            );
+            if start.elapsed() >= timeout {
+                return Err(mine);
+            }
             if let Ok(Some((key, cdr))) =
                 tokio::time::timeout(Duration::from_millis(200), self.rx.recv()).await
             {
@@ -171,6 +183,29 @@ impl Inbox {
                 }
             }
         }
+    }
+}
+
+/// Put a probe request the node rejects (span NaN, id "probe") until its rejection comes
+/// back, for up to `timeout`: requests then reach the node and its statuses this client, so a
+/// status published at once (a request rejected as soon as it comes) is not lost to a route
+/// still being set up.
+pub async fn round_trip(z: &ZenohTransport, inbox: &mut Inbox, timeout: Duration) {
+    let mut probe = small_request("probe", 300);
+    probe.span = f64::NAN;
+    let start = Instant::now();
+    loop {
+        put(z, &inbox.ns, Topic::Request, &probe.encode());
+        let back = inbox
+            .try_until("probe", is_final, Duration::from_millis(500))
+            .await;
+        if back.is_ok() {
+            return;
+        }
+        assert!(
+            start.elapsed() < timeout,
+            "no status back from the node within {timeout:?}"
+        );
     }
 }
 
