@@ -397,15 +397,21 @@ impl Potential {
         *to = to.max(b);
     }
 
-    /// Free floor stretches `(from, to)` at radius `r` that are reachable, canonical pieces.
-    fn floor_pieces(&mut self, r: f64) -> Vec<(f64, f64)> {
-        let mut covered = std::mem::take(&mut self.scratch.covered);
+    /// The floor stretches `(start, length)` that front discs cover for a disc of radius `r`
+    /// (their floor exclusions), into `covered` (cleared first), for [`floor::circle_gaps`].
+    fn floor_covered(&self, r: f64, covered: &mut Vec<(f64, f64)>) {
         covered.clear();
         self.front.for_each_in_band(0.0, r, r, |e| {
             if let Some(w) = circle::floor_exclusion(e.disc, r) {
                 covered.push((e.disc.x - w, 2.0 * w));
             }
         });
+    }
+
+    /// Free floor stretches `(from, to)` at radius `r` that are reachable, canonical pieces.
+    fn floor_pieces(&mut self, r: f64) -> Vec<(f64, f64)> {
+        let mut covered = std::mem::take(&mut self.scratch.covered);
+        self.floor_covered(r, &mut covered);
         let walker = self.walker(r);
         let mut visited = Vec::new();
         let mut dead = Vec::new();
@@ -555,12 +561,12 @@ impl Potential {
     /// Whether the floor point `x` (in `[0, L]`) is free and reachable for a disc of radius
     /// `r`; a stretch found reachable or dead on the way is remembered.
     fn floor_point_open(&mut self, x: f64, r: f64) -> bool {
-        let Some((a, b)) = self.floor_stretch_at(x, r) else {
-            return false;
-        };
         if self.front.is_empty() {
             return true;
         }
+        let Some((a, b)) = self.floor_stretch_at(x, r) else {
+            return false;
+        };
         let (a, b) = if a < 0.0 {
             (a + self.width, b + self.width)
         } else {
@@ -1080,9 +1086,14 @@ mod tests {
     }
 
     proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig {
+            cases: 1024,
+            ..proptest::prelude::ProptestConfig::default()
+        })]
+
         /// The stretch found around one floor point is the gap of the whole floor's union of
         /// floor exclusions that holds it (to rounding, which the union's wrapping to the box
-        /// may change), and a covered point is covered there: beds of a few to 80 discs in
+        /// may change), and a covered point is covered there: beds of up to 79 discs in
         /// boxes 5 to 80 largest radii wide, sparse and full floors, points across the box.
         #[test]
         fn floor_stretch_is_the_gap_holding_the_point(
@@ -1100,11 +1111,7 @@ mod tests {
                 }
             }
             let mut covered = Vec::new();
-            p.front.for_each_in_band(0.0, r, r, |e| {
-                if let Some(w) = circle::floor_exclusion(e.disc, r) {
-                    covered.push((e.disc.x - w, 2.0 * w));
-                }
-            });
+            p.floor_covered(r, &mut covered);
             let gaps = floor::circle_gaps(&mut covered, width);
             let eps = 1e-9 * width;
             for u in us {
