@@ -88,8 +88,9 @@ struct Pair {
     excluded: Excluded,
 }
 
-/// A heap entry: pair `slot` of generation `gen` may serve its bin with a site no lower than
-/// `key`, computed from the pair's exclusions at version `ver` ([`Excluded::version`]; an old
+/// A heap entry: pair `slot` of generation `gen` may serve its bin `[lo, hi]` at radius `r`
+/// with a site no lower than `key + (r − lo)` ([`Potential::key_in`]), computed from the
+/// pair's exclusions at version `ver` ([`Excluded::version`]; an old
 /// entry that passes for current after the version's wrap-round keeps a key that is still a
 /// lower bound, as exclusions only grow).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -218,6 +219,12 @@ fn is_support(e: &Entry, (j, a): (u32, Disc), (k, b): (u32, Disc)) -> bool {
 /// Non-negative f64 to an order-preserving integer key.
 fn key_bits(y: f64) -> u64 {
     y.max(0.0).to_bits()
+}
+
+/// The lowest site height a heap entry with key `key` allows at radius `r` in the bin from
+/// radius `lo` ([`Potential::key_in`]).
+fn bound(key: u64, r: f64, lo: f64) -> f64 {
+    f64::from_bits(key) + (r - lo).max(0.0)
 }
 
 /// State of a potential-based deposition.
@@ -638,7 +645,7 @@ impl Potential {
             let p = &mut self.pairs[slot as usize];
             pairs::exclude_blocker(&mut p.excluded, (da, db, &frame), e.disc, r_lo, r_hi);
             let starts = p.excluded.allowed_starts(lo, hi);
-            return rekey(Self::key_in(starts, (da, db, Some(frame))));
+            return rekey(Self::key_in(starts, (da, db, Some(frame)), lo, hi));
         }
         Outcome::Site(site)
     }
@@ -698,30 +705,39 @@ impl Potential {
         }
     }
 
-    /// A lower bound of the site height of pair `slot` over its allowed radii in `[lo, hi]`,
-    /// as a heap key; `None` if it has none there.
+    /// The heap key of pair `slot` in the bin `[lo, hi]` ([`Potential::key_in`]); `None` if
+    /// it has no allowed radius there.
     fn bin_key(&self, slot: u32, lo: f64, hi: f64) -> Option<u64> {
         let p = &self.pairs[slot as usize];
         // A pair left no radius in the bin is found so without reading its discs.
         let mut starts = p.excluded.allowed_starts(lo, hi).peekable();
         starts.peek()?;
         let (a, b) = self.pair_discs(p);
-        Self::key_in(starts, (a, b, PairFrame::new(a, b)))
+        Self::key_in(starts, (a, b, PairFrame::new(a, b)), lo, hi)
     }
 
-    /// [`Potential::bin_key`] from the starts of the pair's allowed stretches in the bin
-    /// ([`Excluded::allowed_starts`]), its discs and their frame (`PairFrame::new(a, b)`,
-    /// which the caller may already have).
+    /// The heap key of a pair in the bin `[lo, hi]`, from the starts of its allowed stretches
+    /// there ([`Excluded::allowed_starts`]), its discs and their frame (`PairFrame::new(a, b)`,
+    /// which the caller may already have): a `key` such that the pair's site at any allowed
+    /// radius r of the bin is no lower than `key + (r − lo)` ([`bound`]). The site is stable
+    /// throughout an allowed stretch (initial exclusions), and a stable site rises at least as
+    /// fast as the radius: r grows both distances to the centres at the same rate, so the
+    /// site moves along the bisector of the two unit vectors `u_a`, `u_b` from the centres to
+    /// it, at vertical speed `cos((α − β)/2) / cos((α + β)/2) ≥ 1`, where `α, β ∈ (0, π/2)`
+    /// are their angles from the vertical, on either side of it (the site above both centres
+    /// and between them in x). So the site at r in the stretch from `s` is no lower than the
+    /// site at `s` plus `r − s`. A stable site also lies above both centres.
     fn key_in(
         starts: impl Iterator<Item = f64>,
         (a, b, frame): (Disc, Disc, Option<PairFrame>),
+        lo: f64,
+        hi: f64,
     ) -> Option<u64> {
-        // A stable site lies above both centres.
-        let floor_key = a.y.max(b.y);
+        let floor_key = a.y.max(b.y) - (hi - lo);
         let mut key = f64::INFINITY;
-        for r in starts {
-            let site = frame.and_then(|f| f.site(r));
-            let y = site.map_or(floor_key, |s| s[1] - 1e-7 * (1.0 + r));
+        for s in starts {
+            let site = frame.and_then(|f| f.site(s));
+            let y = site.map_or(floor_key, |p| p[1] - 1e-7 * (1.0 + s) - (s - lo));
             key = key.min(y.max(floor_key));
         }
         key.is_finite().then(|| key_bits(key))
@@ -751,6 +767,7 @@ impl Potential {
 
     fn place_on_pair(&mut self, r: f64) -> Option<Placement> {
         let b = self.bin_of(r);
+        let lo = self.bins[b].lo;
         self.key_pending(b);
         // Free, stable sites popped so far whose reachability is not yet decided, lowest first
         // (height, then wrapped x; exact ties in the order found), with their wrapped x: a site
@@ -762,7 +779,7 @@ impl Potential {
         loop {
             let next = self.bins[b].peek();
             if let Some(&(site, _, slot)) = found.first() {
-                if next.is_none_or(|t| t.key > key_bits(site[1])) {
+                if next.is_none_or(|t| bound(t.key, r, lo) > site[1]) {
                     found.remove(0);
                     if self.reachable(slot, site, r) {
                         best = Some((site, slot));
@@ -1090,6 +1107,51 @@ mod tests {
             cases: 1024,
             ..proptest::prelude::ProptestConfig::default()
         })]
+
+        /// A pair's heap key bounds its site from below at every radius of the bin whose site
+        /// is stable, by [`bound`]: pairs of discs in random positions with up to three
+        /// blockers excluding radii (so that allowed stretches start inside the bin), bins of
+        /// random range, 400 radii each. A key that assumed the site rises faster than the
+        /// radius (`(s − lo)` taken 1.5 times) fails it.
+        #[test]
+        fn key_bounds_the_site_at_every_stable_radius(
+            (ra, rb) in (0.02f64..0.5, 0.02f64..0.5),
+            (dx, dy, gap) in (-1.0f64..1.0, -1.0f64..1.0, 0.0f64..1.0),
+            blockers in proptest::collection::vec((-1.0f64..2.0, -0.5f64..1.5, 0.02f64..0.5), 0..4),
+            (lo, ratio) in (0.02f64..0.5, 1.0f64..1.6),
+        ) {
+            let (r_min, r_max) = (0.02, 0.5);
+            let hi = (lo * ratio).min(r_max);
+            let a = Disc { x: 0.0, y: 0.5, r: ra };
+            let len = (dx * dx + dy * dy).sqrt().max(1e-3);
+            let d = ra + rb + gap;
+            let b = Disc { x: d * dx / len, y: 0.5 + d * dy / len, r: rb };
+            let frame = PairFrame::new(a, b);
+            let mut ex = pairs::initial_exclusion(a, b, r_min, r_max);
+            if let Some(f) = &frame {
+                for &(x, y, r) in &blockers {
+                    let c = Disc { x, y, r };
+                    if !near(c, a, 0.0) && !near(c, b, 0.0) {
+                        pairs::exclude_blocker(&mut ex, (a, b, f), c, r_min, r_max);
+                    }
+                }
+            }
+            let Some(key) = Potential::key_in(ex.allowed_starts(lo, hi), (a, b, frame), lo, hi)
+            else {
+                return Ok(());
+            };
+            for i in 0..=400 {
+                let r = lo + (hi - lo) * i as f64 / 400.0;
+                let Some(site) = frame.and_then(|f| f.site(r)) else {
+                    continue;
+                };
+                if ex.contains(r) || !circle::is_stable(site, a, b) {
+                    continue;
+                }
+                let low = bound(key, r, lo);
+                proptest::prop_assert!(site[1] >= low, "r {r}: site {site:?} below {low}");
+            }
+        }
 
         /// The stretch found around one floor point is the gap of the whole floor's union of
         /// floor exclusions that holds it (to rounding, which the union's wrapping to the box
