@@ -16,18 +16,19 @@ use smallvec::SmallVec;
 /// Relative margin by which excluded radius intervals are shrunk at each finite end.
 const MARGIN: f64 = 1e-9;
 
-/// A range of radii `[r_lo, r_hi]` cut at the split radii of one exclusion (at most five:
-/// existence and four stability changes): the ends and the splits strictly between them,
-/// sorted, each once. Kept inline, as pairs and blockers are tested many times per placement.
+/// A range of radii `[r_lo, r_hi]` cut at the split radii of one exclusion (at most seven:
+/// existence, four stability changes and two floor contacts): the ends and the splits strictly
+/// between them, sorted, each once. Kept inline, as pairs and blockers are tested many times
+/// per placement.
 struct Radii {
-    at: [f64; 7],
+    at: [f64; 9],
     n: usize,
 }
 
 impl Radii {
     /// The range `[r_lo, r_hi]`, not yet cut.
     fn new(r_lo: f64, r_hi: f64) -> Self {
-        let mut at = [0.0; 7];
+        let mut at = [0.0; 9];
         (at[0], at[1]) = (r_lo, r_hi);
         Self { at, n: 2 }
     }
@@ -175,6 +176,41 @@ fn stability_splits(a: Disc, b: Disc, out: &mut Radii) {
     push(e * e + y * y - a.r * a.r, 2.0 * (e + a.r));
 }
 
+/// Radii at which the site on `(a, b)` lies at height `r − depth`: a disc of radius r there
+/// reaches `depth` below the floor (`y = 0`). With heights `A = a.y + depth`, `B = b.y + depth`
+/// above the line `y = −depth`, the site's abscissa satisfies `(x − a.x)² = a.r² − A² +
+/// 2r(a.r + A)` and the same for `b`; their difference is linear in x and r, which gives x as
+/// a linear function of r, and then a quadratic in r.
+fn floor_splits(a: Disc, b: Disc, depth: f64, out: &mut Radii) {
+    let e = b.x - a.x;
+    if e == 0.0 {
+        return;
+    }
+    let (ha, hb) = (a.y + depth, b.y + depth);
+    let c0 = a.r * a.r - ha * ha - b.r * b.r + hb * hb;
+    let c1 = a.r + ha - b.r - hb;
+    // x − a.x = p + q r
+    let (p, q) = (0.5 * e + c0 / (2.0 * e), c1 / e);
+    let q2 = q * q;
+    let q1 = 2.0 * p * q - 2.0 * (a.r + ha);
+    let q0 = p * p - a.r * a.r + ha * ha;
+    if q2.abs() < 1e-14 * (q1.abs() + q0.abs()) {
+        if q1 != 0.0 {
+            out.push(-q0 / q1);
+        }
+        return;
+    }
+    let disc = q1 * q1 - 4.0 * q2 * q0;
+    if disc >= 0.0 {
+        let s = disc.sqrt();
+        let q = -0.5 * (q1 + q1.signum() * s);
+        out.push(q / q2);
+        if q != 0.0 {
+            out.push(q0 / q);
+        }
+    }
+}
+
 /// Radii at which the site on `(a, b)` is tangent to disc `c` (the Apollonius problem with all
 /// three tangencies external); `None` when the centres are collinear.
 fn tangency_splits(a: Disc, b: Disc, c: Disc, out: &mut Radii) -> Option<()> {
@@ -224,8 +260,9 @@ fn exclude_where(ex: &mut Excluded, cuts: &Radii, bad: impl Fn(f64) -> bool) {
     }
 }
 
-/// Excluded radii of a new pair within `[r_lo, r_hi]`: where no stable site exists.
-pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64) -> Excluded {
+/// Excluded radii of a new pair within `[r_lo, r_hi]`: where no stable site exists, or where
+/// the disc would reach more than `depth` (the overlap tolerance, ≥ 0) below the floor.
+pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64, depth: f64) -> Excluded {
     let mut ex = Excluded::default();
     // Centres one above the other (no frame) have no site at any radius: every probe is bad.
     let frame = PairFrame::new(a, b);
@@ -234,15 +271,16 @@ pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64) -> Excluded {
         splits.push(f.existence_radius());
     }
     stability_splits(a, b, &mut splits);
+    floor_splits(a, b, depth, &mut splits);
     // A contact point lies between the site and the support's centre, so it is below the site
     // exactly when that centre is, and on the same side in x. The probe therefore tests the
     // centres instead of the contact points: a probe lies inside a stretch of constant
     // stability, away from its ends, where the two tests agree.
     let (x_lo, x_hi) = (a.x.min(b.x), a.x.max(b.x));
     exclude_where(&mut ex, &splits, |r| {
-        frame
-            .and_then(|f| f.site(r))
-            .is_none_or(|p| !(a.y < p[1] && b.y < p[1] && x_lo < p[0] && p[0] < x_hi))
+        frame.and_then(|f| f.site(r)).is_none_or(|p| {
+            !(a.y < p[1] && b.y < p[1] && x_lo < p[0] && p[0] < x_hi) || p[1] < r - depth
+        })
     });
     ex
 }
@@ -346,16 +384,34 @@ mod tests {
             ..ProptestConfig::default()
         })]
 
-        /// Every change of stability along r happens next to a computed split radius, so the
-        /// initial exclusion never removes a stable radius.
+        /// Every change of stability along r, and every crossing of the floor's depth
+        /// tolerance, happens next to a computed split radius, so the initial exclusion never
+        /// removes a stable radius whose site is deep enough, and removes every radius whose
+        /// site clearly reaches below the floor (away from a split, by the margin of each
+        /// excluded stretch). Discs above the floor, as in a bed, with depths 0 to 1e−3.
         #[test]
-        fn exclusion_never_hides_a_stable_site(a in disc(), b in disc()) {
-            prop_assume!(separate(a, b));
-            let ex = initial_exclusion(a, b, 0.01, 0.5);
+        fn exclusion_never_hides_a_stable_site(
+            a in disc(),
+            b in disc(),
+            depth in prop_oneof![Just(0.0), Just(2e-11), 0.0f64..1e-3],
+        ) {
+            prop_assume!(separate(a, b) && a.y >= a.r && b.y >= b.r);
+            let ex = initial_exclusion(a, b, 0.01, 0.5, depth);
+            let mut splits = Radii::new(0.01, 0.5);
+            floor_splits(a, b, depth, &mut splits);
             for i in 0..=2000 {
                 let r = 0.01 + 0.49 * i as f64 / 2000.0;
-                if circle::pair_site(a, b, r).is_some_and(|p| circle::is_stable(p, a, b)) {
+                let Some(p) = circle::pair_site(a, b, r) else {
+                    continue;
+                };
+                if circle::is_stable(p, a, b) && p[1] >= r - depth {
                     prop_assert!(!ex.contains(r), "stable at r = {r} but excluded: {ex:?}");
+                }
+                let near_split = splits.at[..splits.n]
+                    .iter()
+                    .any(|&s| (r - s).abs() <= 2.0 * MARGIN * s.abs().max(r));
+                if p[1] < r - depth - 1e-9 && !near_split {
+                    prop_assert!(ex.contains(r), "below the floor at r = {r} but allowed");
                 }
             }
         }

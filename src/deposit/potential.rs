@@ -886,7 +886,7 @@ impl Potential {
             excluded: Excluded::default(),
         };
         let (a, b) = self.pair_discs(&p);
-        p.excluded = pairs::initial_exclusion(a, b, self.r_min, self.r_max);
+        p.excluded = pairs::initial_exclusion(a, b, self.r_min, self.r_max, self.tol);
         let (Some(first), Some(last)) = (
             p.excluded.first_allowed(self.r_min, self.r_max),
             p.excluded.last_allowed(self.r_min, self.r_max),
@@ -1127,7 +1127,7 @@ mod tests {
             let d = ra + rb + gap;
             let b = Disc { x: d * dx / len, y: 0.5 + d * dy / len, r: rb };
             let frame = PairFrame::new(a, b);
-            let mut ex = pairs::initial_exclusion(a, b, r_min, r_max);
+            let mut ex = pairs::initial_exclusion(a, b, r_min, r_max, 0.0);
             if let Some(f) = &frame {
                 for &(x, y, r) in &blockers {
                     let c = Disc { x, y, r };
