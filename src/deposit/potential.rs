@@ -54,6 +54,9 @@ use std::f64::consts::TAU;
 const BIN_RATIO: f64 = 1.15;
 /// Most search bins.
 const MAX_BINS: usize = 64;
+/// Times a bin's radius range is halved (in log radius) into parts: a bin is a binary tree of
+/// `2^(PART_LEVELS+1) − 1` parts, the bin itself at the root.
+const PART_LEVELS: u32 = 3;
 /// How many floor abscissae are drawn uniformly over a box of width `width` for one disc
 /// (largest radius `r_max`), each taken if it is free and reachable, before the free
 /// reachable floor is enumerated and drawn from by its length ([`floor::pick`], with one draw
@@ -101,25 +104,30 @@ struct Entry2 {
     ver: u8,
 }
 
-/// The pairs that may serve one radius range, in key order: a min-heap of the entries pushed
-/// since they were last popped, and the entries a search popped and put back unchanged, which
-/// come out of a search in key order and so stay a sorted queue (one step to take out and put
-/// back, not two heap sifts from the top). Together they pop in the order one heap would.
+/// The pairs whose allowed radii in a bin all lie in one part of its radius range, in key
+/// order: a min-heap of the entries pushed since they were last popped, and the entries a
+/// search popped and put back unchanged, which come out of a search in key order and so stay a
+/// sorted queue (one step to take out and put back, not two heap sifts from the top).
+/// Together they pop in the order one heap would.
 #[derive(Debug)]
-struct Bin {
+struct Part {
+    /// Radius range `[lo, hi]`.
     lo: f64,
     hi: f64,
     heap: BinaryHeap<Reverse<Entry2>>,
     kept: VecDeque<Entry2>,
-    /// Pairs (slot, generation) made since the bin was last searched that may serve it: keyed
-    /// only when it is next searched, so a pair that dies before then is never keyed here,
-    /// and one that lives is keyed with the exclusions found by then (which often leave it no
-    /// radius in the bin). At 10^5 discs, s = 0.97, a third of the pending pairs die first
-    /// and 38 % of the others are left no radius: 45 % fewer keys, 36 % as many entries.
-    pending: Vec<(u32, u16)>,
 }
 
-impl Bin {
+impl Part {
+    fn new(lo: f64, hi: f64) -> Self {
+        Self {
+            lo,
+            hi,
+            heap: BinaryHeap::new(),
+            kept: VecDeque::new(),
+        }
+    }
+
     /// The smallest entry.
     fn peek(&self) -> Option<Entry2> {
         let top = self.heap.peek().map(|&Reverse(e)| e);
@@ -129,7 +137,7 @@ impl Bin {
         }
     }
 
-    /// Take out the smallest entry, `top` (as [`Bin::peek`] gave it).
+    /// Take out the smallest entry, `top` (as [`Part::peek`] gave it).
     fn pop(&mut self, top: Entry2) {
         if self.kept.front() == Some(&top) {
             self.kept.pop_front();
@@ -137,14 +145,88 @@ impl Bin {
             self.heap.pop();
         }
     }
+}
 
-    /// Put back `kept`, entries popped in order and unchanged (all below what is left), and
-    /// push `raised`, entries whose key went up.
-    fn put_back(&mut self, kept: &[Entry2], raised: &[Entry2]) {
-        for &e in kept.iter().rev() {
-            self.kept.push_front(e);
+/// The pairs that may serve one radius range. Its parts form a binary tree over the range
+/// (part `i` has the halves `2i + 1` and `2i + 2`), and a pair's entry sits in the smallest
+/// part that holds all of its allowed radii in the bin, so that a search at radius r pops only
+/// from the parts that hold r (one per level): a pair whose exclusions leave it a narrow range
+/// of radii is not popped by every search of its bin.
+#[derive(Debug)]
+struct Bin {
+    lo: f64,
+    hi: f64,
+    parts: Vec<Part>,
+    /// Pairs (slot, generation) made since the bin was last searched that may serve it: keyed
+    /// only when it is next searched, so a pair that dies before then is never keyed here,
+    /// and one that lives is keyed with the exclusions found by then (which often leave it no
+    /// radius in the bin). At 10^5 discs, s = 0.97, a third of the pending pairs die first
+    /// and 38 % of the others are left no radius: 45 % fewer keys, 36 % as many entries.
+    pending: Vec<(u32, u16)>,
+}
+
+impl Bin {
+    /// The bin `[lo, hi]` with its parts, each halved at the geometric mean of its ends.
+    fn new(lo: f64, hi: f64) -> Self {
+        let n = (1usize << (PART_LEVELS + 1)) - 1;
+        let mut parts = vec![Part::new(lo, hi)];
+        for i in 1..n {
+            let up = &parts[(i - 1) / 2];
+            let mid = (up.lo * up.hi).sqrt();
+            let (a, b) = if i % 2 == 1 {
+                (up.lo, mid)
+            } else {
+                (mid, up.hi)
+            };
+            parts.push(Part::new(a, b));
         }
-        self.heap.extend(raised.iter().map(|&e| Reverse(e)));
+        Self {
+            lo,
+            hi,
+            parts,
+            pending: Vec::new(),
+        }
+    }
+
+    /// The smallest part holding the radii `[a, b]` of the bin.
+    fn part_of(&self, a: f64, b: f64) -> usize {
+        let mut i = 0;
+        while 2 * i + 2 < self.parts.len() {
+            let left = 2 * i + 1;
+            if b <= self.parts[left].hi {
+                i = left;
+            } else if a >= self.parts[left + 1].lo {
+                i = left + 1;
+            } else {
+                break;
+            }
+        }
+        i
+    }
+
+    /// The parts holding radius `r`, root first.
+    fn path(&self, r: f64) -> [usize; PART_LEVELS as usize + 1] {
+        let mut path = [0; PART_LEVELS as usize + 1];
+        for l in 1..path.len() {
+            let left = 2 * path[l - 1] + 1;
+            path[l] = if r <= self.parts[left].hi {
+                left
+            } else {
+                left + 1
+            };
+        }
+        path
+    }
+
+    /// Put back `kept`, entries popped in order and unchanged (in each part all below what is
+    /// left there), and push `raised`, entries whose key went up or that changed part.
+    fn put_back(&mut self, kept: &[(u8, Entry2)], raised: &[(u8, Entry2)]) {
+        for &(i, e) in kept.iter().rev() {
+            self.parts[i as usize].kept.push_front(e);
+        }
+        for &(i, e) in raised {
+            self.parts[i as usize].heap.push(Reverse(e));
+        }
     }
 }
 
@@ -154,10 +236,10 @@ impl Bin {
 struct Scratch {
     /// Free, stable sites of a search not yet walked: site, wrapped x, pair slot.
     found: Vec<([f64; 2], f64, u32)>,
-    /// Entries a search popped and puts back unchanged, in pop order.
-    kept: Vec<Entry2>,
-    /// Entries a search popped whose key went up.
-    raised: Vec<Entry2>,
+    /// Entries a search popped and puts back unchanged, in pop order, with their part.
+    kept: Vec<(u8, Entry2)>,
+    /// Entries a search popped whose key went up or that changed part, with their part.
+    raised: Vec<(u8, Entry2)>,
     /// A new disc's partners: front disc and periodic shift.
     partners: Vec<(u32, i8)>,
     /// Front discs to check for burial, in order, and the same as a set.
@@ -176,10 +258,8 @@ enum Outcome {
     Site([f64; 2]),
     /// Not valid now; keep the entry as it is.
     Keep,
-    /// Not valid now; keep the entry with this (raised) key.
-    Rekey(u64),
-    /// The pair can no longer serve this bin.
-    DropEntry,
+    /// Not valid now; its exclusions grew: file the entry again ([`Potential::file`]).
+    Refile,
     /// A disc of the pair left the front: the pair is dead.
     Dead,
 }
@@ -286,20 +366,18 @@ impl Potential {
         };
         let q = (r_max / r_min).powf(1.0 / nb as f64);
         let bins = (0..nb)
-            .map(|i| Bin {
-                lo: if i == 0 {
+            .map(|i| {
+                let lo = if i == 0 {
                     r_min
                 } else {
                     r_min * q.powi(i as i32)
-                },
-                hi: if i + 1 == nb {
+                };
+                let hi = if i + 1 == nb {
                     r_max
                 } else {
                     r_min * q.powi(i as i32 + 1)
-                },
-                heap: BinaryHeap::new(),
-                kept: VecDeque::new(),
-                pending: Vec::new(),
+                };
+                Bin::new(lo, hi)
             })
             .collect();
         Self {
@@ -605,20 +683,18 @@ impl Potential {
     }
 
     /// Test pair `slot` at radius `r` for its entry keyed at exclusion version `ver`: the site
-    /// if valid, otherwise whether it may still serve bin `b` (with its possibly raised key).
-    fn test_pair(&mut self, slot: u32, r: f64, b: usize, ver: u8) -> Outcome {
+    /// if valid, otherwise whether its entry stays as it is or is filed again.
+    fn test_pair(&mut self, slot: u32, r: f64, ver: u8) -> Outcome {
         let p = &self.pairs[slot as usize];
         if !self.in_front_both(p) {
             return Outcome::Dead;
         }
-        let (lo, hi) = (self.bins[b].lo, self.bins[b].hi);
-        let rekey = |key: Option<u64>| key.map_or(Outcome::DropEntry, Outcome::Rekey);
         if p.excluded.contains(r) {
-            // Keyed from the same exclusions, the key would come out the same.
+            // Filed from the same exclusions, the entry would come out the same.
             if p.excluded.version() == ver {
                 return Outcome::Keep;
             }
-            return rekey(self.bin_key(slot, lo, hi));
+            return Outcome::Refile;
         }
         let (da, db) = self.pair_discs(p);
         let Some((frame, site)) = PairFrame::new(da, db).and_then(|f| Some((f, f.site(r)?))) else {
@@ -644,8 +720,7 @@ impl Potential {
             let (r_lo, r_hi) = (self.r_min, self.r_max);
             let p = &mut self.pairs[slot as usize];
             pairs::exclude_blocker(&mut p.excluded, (da, db, &frame), e.disc, r_lo, r_hi);
-            let starts = p.excluded.allowed_starts(lo, hi);
-            return rekey(Self::key_in(starts, (da, db, Some(frame)), lo, hi));
+            return Outcome::Refile;
         }
         Outcome::Site(site)
     }
@@ -705,15 +780,21 @@ impl Potential {
         }
     }
 
-    /// The heap key of pair `slot` in the bin `[lo, hi]` ([`Potential::key_in`]); `None` if
-    /// it has no allowed radius there.
-    fn bin_key(&self, slot: u32, lo: f64, hi: f64) -> Option<u64> {
+    /// Where pair `slot`'s entry goes in bin `b`: the smallest part holding all of its allowed
+    /// radii there, and its key in that part ([`Potential::key_in`]); `None` if it has no
+    /// allowed radius in the bin.
+    fn file(&self, slot: u32, b: usize) -> Option<(u8, u64)> {
         let p = &self.pairs[slot as usize];
+        let bin = &self.bins[b];
         // A pair left no radius in the bin is found so without reading its discs.
-        let mut starts = p.excluded.allowed_starts(lo, hi).peekable();
-        starts.peek()?;
-        let (a, b) = self.pair_discs(p);
-        Self::key_in(starts, (a, b, PairFrame::new(a, b)), lo, hi)
+        let first = p.excluded.first_allowed(bin.lo, bin.hi)?;
+        let last = p.excluded.last_allowed(bin.lo, bin.hi)?;
+        let i = bin.part_of(first, last);
+        let part = &bin.parts[i];
+        let starts = p.excluded.allowed_starts(part.lo, part.hi);
+        let (a, c) = self.pair_discs(p);
+        let key = Self::key_in(starts, (a, c, PairFrame::new(a, c)), part.lo, part.hi)?;
+        Some((i as u8, key))
     }
 
     /// The heap key of a pair in the bin `[lo, hi]`, from the starts of its allowed stretches
@@ -746,15 +827,14 @@ impl Potential {
     /// Key the pairs waiting for bin `b` that are still alive into its heap.
     fn key_pending(&mut self, b: usize) {
         let mut pending = std::mem::take(&mut self.bins[b].pending);
-        let (lo, hi) = (self.bins[b].lo, self.bins[b].hi);
         for (slot, gen) in pending.drain(..) {
             let p = &self.pairs[slot as usize];
             if self.gens[slot as usize] != gen || !self.in_front_both(p) {
                 continue;
             }
-            if let Some(key) = self.bin_key(slot, lo, hi) {
+            if let Some((i, key)) = self.file(slot, b) {
                 let ver = p.excluded.version();
-                self.bins[b].heap.push(Reverse(Entry2 {
+                self.bins[b].parts[i as usize].heap.push(Reverse(Entry2 {
                     key,
                     slot,
                     gen,
@@ -767,7 +847,7 @@ impl Potential {
 
     fn place_on_pair(&mut self, r: f64) -> Option<Placement> {
         let b = self.bin_of(r);
-        let lo = self.bins[b].lo;
+        let path = self.bins[b].path(r);
         self.key_pending(b);
         // Free, stable sites popped so far whose reachability is not yet decided, lowest first
         // (height, then wrapped x; exact ties in the order found), with their wrapped x: a site
@@ -777,9 +857,17 @@ impl Potential {
         let mut raised = std::mem::take(&mut self.scratch.raised);
         let mut best: Option<([f64; 2], u32)> = None;
         loop {
-            let next = self.bins[b].peek();
+            // The entry with the lowest bound at r among the parts holding r.
+            let bin = &self.bins[b];
+            let next = path
+                .iter()
+                .filter_map(|&i| {
+                    let part = &bin.parts[i];
+                    part.peek().map(|e| (bound(e.key, r, part.lo), i, e))
+                })
+                .min_by(|x, y| x.0.total_cmp(&y.0));
             if let Some(&(site, _, slot)) = found.first() {
-                if next.is_none_or(|t| bound(t.key, r, lo) > site[1]) {
+                if next.is_none_or(|(low, _, _)| low > site[1]) {
                     found.remove(0);
                     if self.reachable(slot, site, r) {
                         best = Some((site, slot));
@@ -789,32 +877,34 @@ impl Potential {
                     continue;
                 }
             }
-            let Some(top) = next else {
+            let Some((_, i, top)) = next else {
                 break;
             };
-            self.bins[b].pop(top);
+            self.bins[b].parts[i].pop(top);
             if self.gens[top.slot as usize] != top.gen {
                 continue;
             }
-            match self.test_pair(top.slot, r, b, top.ver) {
+            let i = i as u8;
+            match self.test_pair(top.slot, r, top.ver) {
                 Outcome::Site(site) => {
                     let x = self.wrap(site[0]);
                     let at = found.partition_point(|&(s, sx, _)| {
                         s[1] < site[1] || (s[1] == site[1] && sx <= x)
                     });
                     found.insert(at, (site, x, top.slot));
-                    kept.push(top);
+                    kept.push((i, top));
                 }
-                Outcome::Keep => kept.push(top),
-                Outcome::Rekey(key) => {
-                    let ver = self.pairs[top.slot as usize].excluded.version();
-                    if key <= top.key {
-                        kept.push(Entry2 { ver, ..top });
-                    } else {
-                        raised.push(Entry2 { key, ver, ..top });
+                Outcome::Keep => kept.push((i, top)),
+                Outcome::Refile => {
+                    if let Some((j, key)) = self.file(top.slot, b) {
+                        let ver = self.pairs[top.slot as usize].excluded.version();
+                        if j == i && key <= top.key {
+                            kept.push((i, Entry2 { ver, ..top }));
+                        } else {
+                            raised.push((j, Entry2 { key, ver, ..top }));
+                        }
                     }
                 }
-                Outcome::DropEntry => {}
                 Outcome::Dead => self.kill(top.slot),
             }
         }
@@ -930,8 +1020,10 @@ impl Potential {
         let gens = &self.gens;
         let current = |e: &Entry2| gens[e.slot as usize] == e.gen;
         for bin in &mut self.bins {
-            bin.heap.retain(|Reverse(e)| current(e));
-            bin.kept.retain(current);
+            for part in &mut bin.parts {
+                part.heap.retain(|Reverse(e)| current(e));
+                part.kept.retain(current);
+            }
             bin.pending.retain(|&(s, g)| gens[s as usize] == g);
         }
     }
