@@ -26,15 +26,19 @@
 //!   ([`super::floor_reach`]).
 //! - **Pairs.** Every pair of front discs close enough to hold a disc between them is a
 //!   candidate, with the set of radii for which it provably cannot ([`super::pairs`]). The radius
-//!   range of the sample is cut into geometric bins; each bin keeps the pairs that may serve it
-//!   in the order of a lower bound of their site height (a min-heap, and a sorted queue of the
-//!   entries a search put back unchanged). A new pair waits in a bin's pending list and is
-//!   keyed only when that bin is next searched; an entry remembers the version of its pair's
-//!   exclusions it was keyed from, so it is keyed again only when they have grown.
-//! - **Search.** For a disc of radius r, pairs are popped in key order from r's bin and tested
-//!   exactly (site, stability, overlap with front discs within 1e−9·d_min). Reachability (by
-//!   walking) is decided only for the lowest free, stable site found, once the next key exceeds
-//!   its height; the search stops at the first reachable one. A blocker found on the way is
+//!   range of the sample is cut into geometric bins, each a binary tree of parts; a pair's
+//!   entry sits in the smallest part holding all its allowed radii in the bin, in the order of
+//!   a key from which a lower bound of its site height at any radius r of the part follows
+//!   (`key + (r − lo)`: a stable site rises at least as fast as the radius) — a min-heap per
+//!   part, and a sorted queue of the entries a search put back unchanged. A new pair waits in
+//!   a bin's pending list and is keyed only when that bin is next searched; an entry remembers
+//!   the version of its pair's exclusions it was keyed from, so it is filed again only when
+//!   they have grown.
+//! - **Search.** For a disc of radius r, pairs are popped in the order of their bound at r from
+//!   the parts of r's bin that hold r, and tested exactly (site, stability, overlap with front
+//!   discs within 1e−9·d_min). Reachability (by walking) is decided only for the lowest free,
+//!   stable site found, once the next bound exceeds its height; the search stops at the first
+//!   reachable one. A blocker found on the way is
 //!   turned into an excluded radius interval for that pair, and so is an unreachable site (up
 //!   to the pair's first blocker above it: `Potential::exclude_unreachable`).
 
