@@ -194,21 +194,7 @@ fn floor_splits(a: Disc, b: Disc, depth: f64, out: &mut Radii) {
     let q2 = q * q;
     let q1 = 2.0 * p * q - 2.0 * (a.r + ha);
     let q0 = p * p - a.r * a.r + ha * ha;
-    if q2.abs() < 1e-14 * (q1.abs() + q0.abs()) {
-        if q1 != 0.0 {
-            out.push(-q0 / q1);
-        }
-        return;
-    }
-    let disc = q1 * q1 - 4.0 * q2 * q0;
-    if disc >= 0.0 {
-        let s = disc.sqrt();
-        let q = -0.5 * (q1 + q1.signum() * s);
-        out.push(q / q2);
-        if q != 0.0 {
-            out.push(q0 / q);
-        }
-    }
+    push_roots(q2, q1, q0, out);
 }
 
 /// Radii at which the site on `(a, b)` is tangent to disc `c` (the Apollonius problem with all
@@ -227,11 +213,18 @@ fn tangency_splits(a: Disc, b: Disc, c: Disc, out: &mut Radii) -> Option<()> {
     let q2 = p1[0] * p1[0] + p1[1] * p1[1] - 1.0;
     let q1 = 2.0 * (p0[0] * p1[0] + p0[1] * p1[1] - a.r);
     let q0 = p0[0] * p0[0] + p0[1] * p0[1] - a.r * a.r;
+    push_roots(q2, q1, q0, out);
+    Some(())
+}
+
+/// Cut `out` at the real roots of `q2 r² + q1 r + q0` (a nearly vanishing `q2` taken as a
+/// linear equation), computed in the form that loses no precision to cancellation.
+fn push_roots(q2: f64, q1: f64, q0: f64, out: &mut Radii) {
     if q2.abs() < 1e-14 * (q1.abs() + q0.abs()) {
         if q1 != 0.0 {
             out.push(-q0 / q1);
         }
-        return Some(());
+        return;
     }
     let disc = q1 * q1 - 4.0 * q2 * q0;
     if disc >= 0.0 {
@@ -242,7 +235,6 @@ fn tangency_splits(a: Disc, b: Disc, c: Disc, out: &mut Radii) -> Option<()> {
             out.push(q0 / q);
         }
     }
-    Some(())
 }
 
 /// Exclude from `ex` every stretch between consecutive cuts of `cuts` on which `bad(r)` holds
@@ -372,6 +364,14 @@ mod tests {
         (-1.5f64..1.5, 0.0f64..1.5, 0.02f64..0.5).prop_map(|(x, y, r)| Disc { x, y, r })
     }
 
+    /// Whether radius `r` lies within the margin of an excluded stretch's end at a cut of
+    /// `splits` (where the exclusion, shrunk by the margin, leaves it to the exact test).
+    fn near_split(splits: &Radii, r: f64) -> bool {
+        splits.at[..splits.n]
+            .iter()
+            .any(|&s| (r - s).abs() <= 2.0 * MARGIN * s.abs().max(r))
+    }
+
     fn separate(a: Disc, b: Disc) -> bool {
         (a.x - b.x).hypot(a.y - b.y) > a.r + b.r
     }
@@ -407,10 +407,7 @@ mod tests {
                 if circle::is_stable(p, a, b) && p[1] >= r - depth {
                     prop_assert!(!ex.contains(r), "stable at r = {r} but excluded: {ex:?}");
                 }
-                let near_split = splits.at[..splits.n]
-                    .iter()
-                    .any(|&s| (r - s).abs() <= 2.0 * MARGIN * s.abs().max(r));
-                if p[1] < r - depth - 1e-9 && !near_split {
+                if p[1] < r - depth - 1e-9 && !near_split(&splits, r) {
                     prop_assert!(ex.contains(r), "below the floor at r = {r} but allowed");
                 }
             }
@@ -442,10 +439,7 @@ mod tests {
                     // shrunk by it, so two excluded stretches either side of a split leave
                     // the split itself allowed (a case proptest drew: r on the grid within
                     // 1e-9 of a split that is no tangency, overlap on both sides).
-                    let near_split = splits.at[..splits.n]
-                        .iter()
-                        .any(|&s| (r - s).abs() <= 2.0 * MARGIN * s.abs().max(r));
-                    if gap < -1e-6 && tangent && !near_split {
+                    if gap < -1e-6 && tangent && !near_split(&splits, r) {
                         prop_assert!(ex.contains(r), "blocked at r = {r} but not excluded");
                     }
                 }

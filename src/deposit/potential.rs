@@ -95,8 +95,8 @@ struct Pair {
     excluded: Excluded,
 }
 
-/// A heap entry: pair `slot` of generation `gen` may serve its bin `[lo, hi]` at radius `r`
-/// with a site no lower than `key + (r − lo)` ([`Potential::key_in`]), computed from the
+/// A heap entry: pair `slot` of generation `gen` may serve its part `[lo, hi]` of a bin at
+/// radius `r` with a site no lower than `key + (r − lo)` ([`bound`]), computed from the
 /// pair's exclusions at version `ver` ([`Excluded::version`]; an old
 /// entry that passes for current after the version's wrap-round keeps a key that is still a
 /// lower bound, as exclusions only grow).
@@ -158,8 +158,7 @@ impl Part {
 /// of radii is not popped by every search of its bin.
 #[derive(Debug)]
 struct Bin {
-    lo: f64,
-    hi: f64,
+    /// The parts, the whole bin's radius range `[lo, hi]` first.
     parts: Vec<Part>,
     /// Pairs (slot, generation) made since the bin was last searched that may serve it: keyed
     /// only when it is next searched, so a pair that dies before then is never keyed here,
@@ -185,11 +184,19 @@ impl Bin {
             parts.push(Part::new(a, b));
         }
         Self {
-            lo,
-            hi,
             parts,
             pending: Vec::new(),
         }
+    }
+
+    /// The bin's smallest radius.
+    fn lo(&self) -> f64 {
+        self.parts[0].lo
+    }
+
+    /// The bin's largest radius.
+    fn hi(&self) -> f64 {
+        self.parts[0].hi
     }
 
     /// The smallest part holding the radii `[a, b]` of the bin.
@@ -305,8 +312,8 @@ fn key_bits(y: f64) -> u64 {
     y.max(0.0).to_bits()
 }
 
-/// The lowest site height a heap entry with key `key` allows at radius `r` in the bin from
-/// radius `lo` ([`Potential::key_in`]).
+/// The lowest site height a heap entry with key `key` allows at radius `r` in the part of a
+/// bin from radius `lo` ([`Potential::key_in`]).
 fn bound(key: u64, r: f64, lo: f64) -> f64 {
     f64::from_bits(key) + (r - lo).max(0.0)
 }
@@ -415,7 +422,7 @@ impl Potential {
     fn bin_of(&self, r: f64) -> usize {
         self.bins
             .iter()
-            .position(|b| r <= b.hi)
+            .position(|b| r <= b.hi())
             .unwrap_or(self.bins.len() - 1)
     }
 
@@ -791,8 +798,8 @@ impl Potential {
         let p = &self.pairs[slot as usize];
         let bin = &self.bins[b];
         // A pair left no radius in the bin is found so without reading its discs.
-        let first = p.excluded.first_allowed(bin.lo, bin.hi)?;
-        let last = p.excluded.last_allowed(bin.lo, bin.hi)?;
+        let first = p.excluded.first_allowed(bin.lo(), bin.hi())?;
+        let last = p.excluded.last_allowed(bin.lo(), bin.hi())?;
         let i = bin.part_of(first, last);
         let part = &bin.parts[i];
         let starts = p.excluded.allowed_starts(part.lo, part.hi);
@@ -1003,7 +1010,7 @@ impl Potential {
         for bin in self
             .bins
             .iter_mut()
-            .filter(|b| b.hi >= first && b.lo <= last)
+            .filter(|b| b.hi() >= first && b.lo() <= last)
         {
             bin.pending.push((slot, gen));
         }
