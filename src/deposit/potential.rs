@@ -60,7 +60,7 @@ const BIN_RATIO: f64 = 1.15;
 const MAX_BINS: usize = 64;
 /// Times a bin's radius range is halved (in log radius) into parts: a bin is a binary tree of
 /// `2^(PART_LEVELS+1) − 1` parts, the bin itself at the root.
-const PART_LEVELS: u32 = 3;
+const PART_LEVELS: u32 = 5;
 /// How many floor abscissae are drawn uniformly over a box of width `width` for one disc
 /// (largest radius `r_max`), each taken if it is free and reachable, before the free
 /// reachable floor is enumerated and drawn from by its length ([`floor::pick`], with one draw
