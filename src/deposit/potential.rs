@@ -75,11 +75,72 @@ const DEAD_SCAN: usize = 8;
 /// Placements between two purges of dead heap entries.
 const PURGE_EVERY: usize = 256;
 
-/// How a free floor stretch not known to hold a reachable point was judged
-/// ([`Potential::judge_floor`]).
+/// The dead floor stretches `(from bits, radius bits) → to` looked at for the floor point `x`:
+/// the [`DEAD_SCAN`] nearest starting at or left of it.
+fn nearest_dead(
+    dead: &BTreeMap<(u64, u64), f64>,
+    x: f64,
+) -> impl Iterator<Item = (&(u64, u64), &f64)> {
+    dead.range(..=(key_bits(x), u64::MAX)).rev().take(DEAD_SCAN)
+}
+
+/// Whether one of the dead floor stretches `entries` holds the floor point `x` at radius `r`.
+fn dead_in<'a>(
+    mut entries: impl Iterator<Item = (&'a (u64, u64), &'a f64)>,
+    x: f64,
+    r: f64,
+) -> bool {
+    entries.any(|(&(_, r_dead), &hi)| x < hi && f64::from_bits(r_dead) <= r)
+}
+
+/// Whether the free floor stretch `(a, b)` (`a` in `[0, L)`, `b ≤ a + L`) for the radius of
+/// `walker`, neither known to hold a reachable point nor known dead, is reachable: decided by
+/// a free vertical ray or a walk from its left end.
+fn judge_floor(walker: &Walker<'_>, a: f64, b: f64, visited: &mut Vec<(u32, f64)>) -> Floor {
+    if let Some(x) = walker.floor_stretch_free(a, b) {
+        return Floor::Proved((x, x, x));
+    }
+    match walker.walk_span(Start::Floor { x: a }, visited) {
+        (Reach::Outer, [x0, x1]) => Floor::Proved((a, x0, x1)),
+        _ => Floor::FoundDead,
+    }
+}
+
+/// [`Potential::floor_dead`] asked for the points of a whole floor from left to right: one pass
+/// over the dead stretches, keeping the [`DEAD_SCAN`] last passed, instead of one B-tree search
+/// per point. A point left of the one before it is looked up alone.
+struct DeadSweep<'a> {
+    potential: &'a Potential,
+    rest: std::iter::Peekable<std::collections::btree_map::Iter<'a, (u64, u64), f64>>,
+    passed: VecDeque<(&'a (u64, u64), &'a f64)>,
+    /// Key bits of the last point swept to.
+    at: u64,
+}
+
+impl DeadSweep<'_> {
+    /// Whether the floor point `x` (in `[0, L)`) is known unreachable at radius `r`.
+    fn dead(&mut self, x: f64, r: f64) -> bool {
+        let k = key_bits(x);
+        if k < self.at {
+            return self.potential.floor_dead(x, r);
+        }
+        self.at = k;
+        while let Some(e) = self.rest.next_if(|e| *e.0 <= (k, u64::MAX)) {
+            self.passed.push_back(e);
+            if self.passed.len() > DEAD_SCAN {
+                self.passed.pop_front();
+            }
+        }
+        let p = self.potential;
+        dead_in(self.passed.iter().copied(), x, r)
+            || (p.dead_floor_wrapping > 0
+                && dead_in(nearest_dead(&p.dead_floor, x + p.width), x + p.width, r))
+    }
+}
+
+/// How a free floor stretch not known to hold a reachable point nor known dead was judged
+/// ([`judge_floor`]).
 enum Floor {
-    /// Inside a stretch already found dead.
-    KnownDead,
     /// Reachable: the proof's floor point and the abscissa range `(x, x0, x1)` of its path.
     Proved((f64, f64, f64)),
     /// Found dead now.
@@ -451,15 +512,19 @@ impl Potential {
     /// a stretch found unreachable at a radius ≤ r (unreachable stays unreachable for larger
     /// discs and for ever, as obstacles only accumulate).
     fn floor_dead(&self, x: f64, r: f64) -> bool {
-        let dead_at = |x: f64| {
-            self.dead_floor
-                .range(..=(key_bits(x), u64::MAX))
-                .rev()
-                .take(DEAD_SCAN)
-                .any(|(&(_, r_dead), &hi)| x < hi && f64::from_bits(r_dead) <= r)
-        };
+        let dead_at = |x: f64| dead_in(nearest_dead(&self.dead_floor, x), x, r);
         // Only a stretch across the periodic edge can hold `x + L`.
         dead_at(x) || (self.dead_floor_wrapping > 0 && dead_at(x + self.width))
+    }
+
+    /// [`Potential::floor_dead`] for points asked in increasing order.
+    fn dead_sweep(&self) -> DeadSweep<'_> {
+        DeadSweep {
+            potential: self,
+            rest: self.dead_floor.iter().peekable(),
+            passed: VecDeque::with_capacity(DEAD_SCAN + 1),
+            at: 0,
+        }
     }
 
     /// Remember the floor stretch `(a, b)` (`a` in `[0, L)`) unreachable at radius `r`,
@@ -514,6 +579,7 @@ impl Potential {
         let mut proofs = Vec::new();
         // The gaps come sorted by start.
         let mut reach = self.floor_reach.sweep(r);
+        let mut known_dead = self.dead_sweep();
         let gaps: Vec<(f64, f64)> = floor::circle_gaps(&mut covered, self.width)
             .into_iter()
             .filter(|&(a, b)| {
@@ -525,8 +591,10 @@ impl Potential {
                 if self.front.is_empty() || reach.known(a, b) {
                     return true;
                 }
-                match self.judge_floor(&walker, a, b, r, &mut visited) {
-                    Floor::KnownDead => false,
+                if known_dead.dead(rem_period(0.5 * (a + b), self.width), r) {
+                    return false;
+                }
+                match judge_floor(&walker, a, b, &mut visited) {
                     Floor::Proved(proof) => {
                         proofs.push(proof);
                         true
@@ -593,29 +661,6 @@ impl Potential {
         })
     }
 
-    /// Whether the free floor stretch `(a, b)` at radius `r` (`a` in `[0, L)`, `b ≤ a + L`), not
-    /// known to hold a reachable point, is reachable: known dead, or decided now by a free
-    /// vertical ray or a walk from its left end.
-    fn judge_floor(
-        &self,
-        walker: &Walker<'_>,
-        a: f64,
-        b: f64,
-        r: f64,
-        visited: &mut Vec<(u32, f64)>,
-    ) -> Floor {
-        if self.floor_dead(rem_period(0.5 * (a + b), self.width), r) {
-            return Floor::KnownDead;
-        }
-        if let Some(x) = walker.floor_stretch_free(a, b) {
-            return Floor::Proved((x, x, x));
-        }
-        match walker.walk_span(Start::Floor { x: a }, visited) {
-            (Reach::Outer, [x0, x1]) => Floor::Proved((a, x0, x1)),
-            _ => Floor::FoundDead,
-        }
-    }
-
     /// The free floor stretch `(a, b)` (`a < x < b`, in the frame of `x`) that holds the floor
     /// point `x` for a disc of radius `r`, or `None` if a front disc covers `x` (its floor
     /// exclusion, ends included). Found in windows of growing width around `x`: a covered
@@ -671,8 +716,10 @@ impl Potential {
         if self.floor_reach.known(a, b, r) {
             return true;
         }
-        match self.judge_floor(&self.walker(r), a, b, r, &mut Vec::new()) {
-            Floor::KnownDead => false,
+        if self.floor_dead(rem_period(0.5 * (a + b), self.width), r) {
+            return false;
+        }
+        match judge_floor(&self.walker(r), a, b, &mut Vec::new()) {
             Floor::Proved(proof) => {
                 self.floor_reach.insert_all(r, [proof]);
                 true
@@ -1203,6 +1250,59 @@ mod tests {
         assert!(q.floor_dead(0.6, 0.04) && q.floor_dead(0.2, 0.05));
         q.add_dead_floor(98.0, 99.9, 0.01);
         assert_eq!(q.dead_floor_wrapping, 1);
+    }
+
+    /// The sweep looks at the same [`DEAD_SCAN`] stretches as the look-up: a wide dead stretch
+    /// with k narrow ones (found at a smaller radius, so not dropped as held by it) starting
+    /// between its start and the point asked counts only while k < DEAD_SCAN, for both.
+    #[test]
+    fn dead_sweep_keeps_the_lookup_window() {
+        for k in 0..DEAD_SCAN + 3 {
+            let mut p = Potential::new(10.0, 0.01, 0.1);
+            p.add_dead_floor(4.0, 5.5, 0.05);
+            for i in 0..k {
+                let a = 4.01 + 0.01 * i as f64;
+                p.add_dead_floor(a, a + 0.005, 0.02);
+            }
+            let mut sweep = p.dead_sweep();
+            assert!(!sweep.dead(3.5, 0.06));
+            assert_eq!(sweep.dead(5.0, 0.06), k < DEAD_SCAN, "k = {k}");
+            assert_eq!(p.floor_dead(5.0, 0.06), k < DEAD_SCAN, "k = {k}");
+        }
+    }
+
+    proptest::proptest! {
+        /// The dead-stretch sweep answers as one look-up per point does: random dead stretches
+        /// (some across the periodic edge, many starting close together so that more than
+        /// [`DEAD_SCAN`] start left of a point they hold), asked at random points in increasing
+        /// order with a few out of order (as the gap across the edge comes) and at random radii.
+        #[test]
+        fn dead_sweep_matches_one_lookup_per_point(
+            stretches in proptest::collection::vec(
+                (0.0f64..10.0, 0.0f64..1.5, 0.01f64..0.1, proptest::bool::ANY), 0..60),
+            points in proptest::collection::vec(
+                (0.0f64..10.0, 0.01f64..0.1, proptest::bool::ANY), 1..80),
+            back in proptest::collection::vec(0.0f64..10.0, 0..3),
+        ) {
+            let mut p = Potential::new(10.0, 0.01, 0.1);
+            for &(a, w, r, shared) in &stretches {
+                let a = if shared { 4.0 + 0.01 * a } else { a };
+                p.add_dead_floor(a, a + w, r);
+            }
+            let mut points: Vec<(f64, f64)> = points
+                .into_iter()
+                .map(|(x, r, near)| (if near { 4.0 + 0.2 * x } else { x }, r))
+                .collect();
+            points.sort_by(|x, y| x.0.total_cmp(&y.0));
+            for (i, &x) in back.iter().enumerate() {
+                let at = (i * 7) % points.len();
+                points.insert(at, (x, points[at].1));
+            }
+            let mut sweep = p.dead_sweep();
+            for &(x, r) in &points {
+                proptest::prop_assert_eq!(sweep.dead(x, r), p.floor_dead(x, r), "x {} r {}", x, r);
+            }
+        }
     }
 
     proptest::proptest! {
