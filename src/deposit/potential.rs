@@ -72,8 +72,13 @@ pub fn floor_tries(width: f64, r_max: f64) -> usize {
 }
 /// Dead floor stretches looked at (leftwards) for one floor point.
 const DEAD_SCAN: usize = 8;
-/// Placements between two purges of dead heap entries.
+/// Fewest placements between two purges of dead queue entries. A purge reads every entry, so
+/// one also waits until the entries pushed since the last one number half of those it left
+/// (its cost is then paid by those pushes, whatever the front's size), but no longer than
+/// [`PURGE_MAX`] placements.
 const PURGE_EVERY: usize = 256;
+/// Most placements between two purges.
+const PURGE_MAX: usize = 16_384;
 
 /// The dead floor stretches `(from bits, radius bits) → to` looked at for the floor point `x`:
 /// the [`DEAD_SCAN`] nearest starting at or left of it.
@@ -410,11 +415,16 @@ pub struct Potential {
     /// generation is stale. Kept apart from the pairs so that discarding stale entries reads
     /// 2 bytes per slot, not a whole pair. A slot dies at most twice per placement (in the
     /// search, and in the purge after the placement's new pairs reused it), and stale entries
-    /// are purged every [`PURGE_EVERY`] placements, so 16 bits never wrap round to a stale
-    /// entry's generation.
+    /// are purged at least every [`PURGE_MAX`] placements, so 16 bits never wrap round to a
+    /// stale entry's generation.
     gens: Vec<u16>,
     free_slots: Vec<u32>,
+    /// Placements since the last purge.
     since_purge: usize,
+    /// Queue entries (heap entries and pending pairs) pushed since the last purge.
+    pushed: usize,
+    /// Queue entries the last purge left.
+    held: usize,
     scratch: Scratch,
 }
 
@@ -471,6 +481,8 @@ impl Potential {
             gens: Vec::new(),
             free_slots: Vec::new(),
             since_purge: 0,
+            pushed: 0,
+            held: 0,
             scratch: Scratch::default(),
         }
     }
@@ -898,6 +910,7 @@ impl Potential {
                     gen,
                     ver,
                 }));
+                self.pushed += 1;
             }
         }
         self.bins[b].pending = pending;
@@ -967,6 +980,7 @@ impl Potential {
             }
         }
         self.bins[b].put_back(&kept, &raised);
+        self.pushed += raised.len();
         found.clear();
         kept.clear();
         raised.clear();
@@ -1020,7 +1034,9 @@ impl Potential {
         self.scratch.partners = partners;
         self.bury_around(n);
         self.since_purge += 1;
-        if self.since_purge >= PURGE_EVERY {
+        if self.since_purge >= PURGE_EVERY
+            && (2 * self.pushed >= self.held || self.since_purge >= PURGE_MAX)
+        {
             self.purge();
         }
     }
@@ -1060,12 +1076,15 @@ impl Potential {
             .filter(|b| b.hi() >= first && b.lo() <= last)
         {
             bin.pending.push((slot, gen));
+            self.pushed += 1;
         }
     }
 
-    /// Drop heap entries of dead pairs.
+    /// Drop queue entries of dead pairs.
     fn purge(&mut self) {
         self.since_purge = 0;
+        self.pushed = 0;
+        self.held = 0;
         let dead: Vec<u32> = (0..self.pairs.len() as u32)
             .filter(|&s| {
                 let p = &self.pairs[s as usize];
@@ -1081,8 +1100,10 @@ impl Potential {
             for part in &mut bin.parts {
                 part.heap.retain(|Reverse(e)| current(e));
                 part.kept.retain(current);
+                self.held += part.heap.len() + part.kept.len();
             }
             bin.pending.retain(|&(s, g)| gens[s as usize] == g);
+            self.held += bin.pending.len();
         }
     }
 
