@@ -136,10 +136,7 @@ impl DeadSweep<'_> {
                 self.passed.pop_front();
             }
         }
-        let p = self.potential;
-        dead_in(self.passed.iter().copied(), x, r)
-            || (p.dead_floor_wrapping > 0
-                && dead_in(nearest_dead(&p.dead_floor, x + p.width), x + p.width, r))
+        dead_in(self.passed.iter().copied(), x, r) || self.potential.dead_across_edge(x, r)
     }
 }
 
@@ -524,9 +521,14 @@ impl Potential {
     /// a stretch found unreachable at a radius ≤ r (unreachable stays unreachable for larger
     /// discs and for ever, as obstacles only accumulate).
     fn floor_dead(&self, x: f64, r: f64) -> bool {
-        let dead_at = |x: f64| dead_in(nearest_dead(&self.dead_floor, x), x, r);
-        // Only a stretch across the periodic edge can hold `x + L`.
-        dead_at(x) || (self.dead_floor_wrapping > 0 && dead_at(x + self.width))
+        dead_in(nearest_dead(&self.dead_floor, x), x, r) || self.dead_across_edge(x, r)
+    }
+
+    /// The part of [`Potential::floor_dead`] that looks at `x + L`, which only a stretch
+    /// across the periodic edge can hold.
+    fn dead_across_edge(&self, x: f64, r: f64) -> bool {
+        let y = x + self.width;
+        self.dead_floor_wrapping > 0 && dead_in(nearest_dead(&self.dead_floor, y), y, r)
     }
 
     /// [`Potential::floor_dead`] for points asked in increasing order.
