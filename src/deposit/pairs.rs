@@ -77,26 +77,23 @@ impl Excluded {
         self.spans.iter().any(|&(a, b)| a < r && r < b)
     }
 
-    /// The smallest radius of `[lo, hi]` that is not excluded.
-    pub fn first_allowed(&self, lo: f64, hi: f64) -> Option<f64> {
-        let mut r = lo;
+    /// The smallest and the largest radius of `[lo, hi]` that are not excluded, found in one
+    /// pass up to the first interval starting at or above `hi` (the intervals are sorted,
+    /// disjoint and apart, so at most one holds each end); `None` when all of `[lo, hi]` is.
+    pub fn allowed_range(&self, lo: f64, hi: f64) -> Option<(f64, f64)> {
+        let (mut first, mut last) = (lo, hi);
         for &(a, b) in &self.spans {
-            if a < r && r < b {
-                r = b;
+            if a >= hi {
+                break;
+            }
+            if a < lo && lo < b {
+                first = b;
+            }
+            if hi < b {
+                last = a;
             }
         }
-        (r <= hi).then_some(r)
-    }
-
-    /// The largest radius of `[lo, hi]` that is not excluded.
-    pub fn last_allowed(&self, lo: f64, hi: f64) -> Option<f64> {
-        let mut r = hi;
-        for &(a, b) in self.spans.iter().rev() {
-            if a < r && r < b {
-                r = a;
-            }
-        }
-        (r >= lo).then_some(r)
+        (first <= hi).then_some((first, last))
     }
 
     /// The start of the first excluded interval beginning above radius `r` (`r` itself
@@ -109,14 +106,14 @@ impl Excluded {
             .unwrap_or(f64::INFINITY)
     }
 
-    /// Starts of the allowed stretches of `[lo, hi]`.
-    pub fn allowed_starts(&self, lo: f64, hi: f64) -> impl Iterator<Item = f64> + '_ {
-        let first = self.first_allowed(lo, hi);
-        first.into_iter().chain(
+    /// Starts of the allowed stretches of a range whose smallest and largest allowed radii
+    /// are `first` and `last` ([`Excluded::allowed_range`]), in increasing order.
+    pub fn allowed_starts(&self, (first, last): (f64, f64)) -> impl Iterator<Item = f64> + '_ {
+        std::iter::once(first).chain(
             self.spans
                 .iter()
                 .map(|&(_, b)| b)
-                .filter(move |&b| b > lo && b <= hi && first.is_some_and(|f| b > f)),
+                .filter(move |&b| b > first && b <= last),
         )
     }
 
@@ -310,7 +307,7 @@ mod tests {
     use proptest::prelude::*;
 
     #[test]
-    fn excluded_merge_and_first_and_last_allowed() {
+    fn excluded_merge_and_allowed_range() {
         let mut e = Excluded::default();
         e.add(1.0, 2.0);
         e.add(1.5, 3.0);
@@ -319,29 +316,22 @@ mod tests {
         assert!(e.contains(2.5));
         assert!(!e.contains(0.75));
         assert!(e.contains(-1.0));
-        assert_eq!(
-            e.first_allowed(0.0, 10.0).map(|r| r > 0.49 && r < 0.51),
-            Some(true)
-        );
-        assert_eq!(
-            e.first_allowed(1.2, 10.0).map(|r| (r - 3.0).abs() < 1e-6),
-            Some(true)
-        );
-        assert_eq!(e.first_allowed(1.2, 2.5), None);
-        assert_eq!(e.last_allowed(0.0, 10.0), Some(10.0));
-        assert_eq!(
-            e.last_allowed(0.0, 2.5).map(|r| (r - 1.0).abs() < 1e-6),
-            Some(true)
-        );
-        assert_eq!(e.last_allowed(1.2, 2.5), None);
-        assert_eq!(e.last_allowed(-2.0, 0.2), None);
+        let range = |lo, hi| e.allowed_range(lo, hi);
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-6;
+        let (first, last) = range(0.0, 10.0).unwrap();
+        assert!(near(first, 0.5) && last == 10.0);
+        assert!(range(1.2, 10.0).is_some_and(|(f, l)| near(f, 3.0) && l == 10.0));
+        assert_eq!(range(1.2, 2.5), None);
+        assert!(range(0.0, 2.5).is_some_and(|(f, l)| near(f, 0.5) && near(l, 1.0)));
+        assert_eq!(range(-2.0, 0.2), None);
+        let starts: Vec<f64> = e.allowed_starts(range(0.0, 10.0).unwrap()).collect();
+        assert!(starts.len() == 2 && near(starts[0], 0.5) && near(starts[1], 3.0));
         assert!((e.next_excluded(0.75) - 1.0).abs() < 1e-6);
         assert_eq!(e.next_excluded(3.5), f64::INFINITY);
         e.add(4.0, f64::INFINITY);
-        assert_eq!(
-            e.last_allowed(0.0, 10.0).map(|r| (r - 4.0).abs() < 1e-6),
-            Some(true)
-        );
+        assert!(e
+            .allowed_range(0.0, 10.0)
+            .is_some_and(|(_, l)| (l - 4.0).abs() < 1e-6));
     }
 
     /// A disc sitting in the slot between two others blocks their site at every radius for
@@ -374,6 +364,42 @@ mod tests {
 
     fn separate(a: Disc, b: Disc) -> bool {
         (a.x - b.x).hypot(a.y - b.y) > a.r + b.r
+    }
+
+    proptest! {
+        /// The one-pass range of allowed radii is the smallest and largest allowed point
+        /// among the range's ends and the intervals' ends inside it (where the extremes of a
+        /// union of closed stretches lie), and the starts are exactly the allowed points of
+        /// the range just above an excluded one, each once, in order.
+        #[test]
+        fn allowed_range_and_starts_match_brute_force(
+            spans in proptest::collection::vec((0.0f64..10.0, 0.0f64..3.0), 0..6),
+            (lo, len) in (-1.0f64..11.0, 0.0f64..6.0),
+        ) {
+            let mut e = Excluded::default();
+            for &(a, w) in &spans {
+                e.add(a, a + w);
+            }
+            let hi = lo + len;
+            let ends = e.spans.iter().flat_map(|&(a, b)| [a, b]);
+            let mut points: Vec<f64> = [lo, hi]
+                .into_iter()
+                .chain(ends)
+                .filter(|&x| x >= lo && x <= hi && !e.contains(x))
+                .collect();
+            points.sort_by(f64::total_cmp);
+            let brute = points.first().map(|&f| (f, *points.last().unwrap()));
+            prop_assert_eq!(e.allowed_range(lo, hi), brute);
+            if let Some((first, last)) = brute {
+                let starts: Vec<f64> = e.allowed_starts((first, last)).collect();
+                let expected: Vec<f64> = std::iter::once(first)
+                    .chain(points.iter().copied().filter(|&x| {
+                        x > first && e.spans.iter().any(|&(_, b)| b == x)
+                    }))
+                    .collect();
+                prop_assert_eq!(starts, expected);
+            }
+        }
     }
 
     proptest! {

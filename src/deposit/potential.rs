@@ -859,11 +859,11 @@ impl Potential {
         let p = &self.pairs[slot as usize];
         let bin = &self.bins[b];
         // A pair left no radius in the bin is found so without reading its discs.
-        let first = p.excluded.first_allowed(bin.lo(), bin.hi())?;
-        let last = p.excluded.last_allowed(bin.lo(), bin.hi())?;
+        let (first, last) = p.excluded.allowed_range(bin.lo(), bin.hi())?;
         let i = bin.part_of(first, last);
         let part = &bin.parts[i];
-        let starts = p.excluded.allowed_starts(part.lo, part.hi);
+        // The part holds [first, last], and every radius of the bin outside it is excluded.
+        let starts = p.excluded.allowed_starts((first, last));
         let (a, c) = self.pair_discs(p);
         let key = Self::key_in(starts, (a, c, PairFrame::new(a, c)), part.lo, part.hi)?;
         Some((i as u8, key))
@@ -1053,10 +1053,7 @@ impl Potential {
         };
         let (a, b) = self.pair_discs(&p);
         p.excluded = pairs::initial_exclusion(a, b, self.r_min, self.r_max, self.tol);
-        let (Some(first), Some(last)) = (
-            p.excluded.first_allowed(self.r_min, self.r_max),
-            p.excluded.last_allowed(self.r_min, self.r_max),
-        ) else {
+        let Some((first, last)) = p.excluded.allowed_range(self.r_min, self.r_max) else {
             return;
         };
         let slot = match self.free_slots.pop() {
@@ -1362,7 +1359,8 @@ mod tests {
                     }
                 }
             }
-            let Some(key) = Potential::key_in(ex.allowed_starts(lo, hi), (a, b, frame), lo, hi)
+            let starts = ex.allowed_range(lo, hi).into_iter().flat_map(|fl| ex.allowed_starts(fl));
+            let Some(key) = Potential::key_in(starts, (a, b, frame), lo, hi)
             else {
                 return Ok(());
             };
