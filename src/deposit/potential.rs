@@ -80,6 +80,12 @@ const PURGE_EVERY: usize = 256;
 /// Most placements between two purges.
 const PURGE_MAX: usize = 16_384;
 
+/// Whether dead queue entries are purged after a placement: `since` placements since the
+/// last purge, `pushed` entries pushed since then, `held` entries that purge left.
+fn purge_due(since: usize, pushed: usize, held: usize) -> bool {
+    since >= PURGE_EVERY && (2 * pushed >= held || since >= PURGE_MAX)
+}
+
 /// The dead floor stretches `(from bits, radius bits) → to` looked at for the floor point `x`:
 /// the [`DEAD_SCAN`] nearest starting at or left of it.
 fn nearest_dead(
@@ -1036,9 +1042,7 @@ impl Potential {
         self.scratch.partners = partners;
         self.bury_around(n);
         self.since_purge += 1;
-        if self.since_purge >= PURGE_EVERY
-            && (2 * self.pushed >= self.held || self.since_purge >= PURGE_MAX)
-        {
+        if purge_due(self.since_purge, self.pushed, self.held) {
             self.purge();
         }
     }
@@ -1270,6 +1274,57 @@ mod tests {
         assert!(q.floor_dead(0.6, 0.04) && q.floor_dead(0.2, 0.05));
         q.add_dead_floor(98.0, 99.9, 0.01);
         assert_eq!(q.dead_floor_wrapping, 1);
+    }
+
+    #[test]
+    fn purges_wait_for_pushes_but_never_longer_than_purge_max() {
+        assert!(!purge_due(PURGE_EVERY - 1, 1 << 20, 0));
+        assert!(purge_due(PURGE_EVERY, 50, 100));
+        assert!(!purge_due(PURGE_EVERY, 49, 100));
+        assert!(!purge_due(PURGE_MAX - 1, 0, 100));
+        assert!(purge_due(PURGE_MAX, 0, 100));
+    }
+
+    /// Queue entries number at most those the last purge left plus those pushed since (every
+    /// push is counted), and a purge leaves no entry of a dead pair and counts what it left.
+    #[test]
+    fn purges_leave_only_live_entries_and_count_them() {
+        let mut p = Potential::new(8.0, 0.02, 0.1);
+        let mut rng = rng::from_seed(3);
+        let mut purges = 0;
+        for _ in 0..4000 {
+            let r = 0.02 + 0.08 * rng::uniform(&mut rng) * rng::uniform(&mut rng);
+            p.place(r, &mut rng);
+            let gens = &p.gens;
+            let (mut total, mut stale) = (0, 0);
+            for bin in &p.bins {
+                for part in &bin.parts {
+                    let entries = part.heap.iter().map(|Reverse(e)| e).chain(&part.kept);
+                    for e in entries {
+                        total += 1;
+                        stale += usize::from(gens[e.slot as usize] != e.gen);
+                    }
+                }
+                total += bin.pending.len();
+                stale += bin
+                    .pending
+                    .iter()
+                    .filter(|&&(s, g)| gens[s as usize] != g)
+                    .count();
+            }
+            assert!(
+                total <= p.held + p.pushed,
+                "{total} > {} + {}",
+                p.held,
+                p.pushed
+            );
+            assert!(p.since_purge < PURGE_MAX);
+            if p.since_purge == 0 {
+                purges += 1;
+                assert_eq!((stale, total), (0, p.held));
+            }
+        }
+        assert!(purges > 2, "{purges} purges");
     }
 
     /// The sweep looks at the same [`DEAD_SCAN`] stretches as the look-up: a wide dead stretch
