@@ -54,8 +54,11 @@ use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap, HashMap, HashSet, VecDeque};
 use std::f64::consts::TAU;
 
-/// Ratio between the largest and the smallest radius of one search bin.
-const BIN_RATIO: f64 = 1.15;
+/// Ratio between the largest and the smallest radius of one search bin. Wider bins key each
+/// new pair into fewer bins but pop more entries per search, the more so the longer the front;
+/// of the ratios 1.08–2.0 tried, 1.25 ran within 0.7 % of the fewest instructions at L = 100
+/// d_max and fewer than 1.3 at L = 400 and 1000 (README, Speed).
+const BIN_RATIO: f64 = 1.25;
 /// Most search bins.
 const MAX_BINS: usize = 64;
 /// Times a bin's radius range is halved (in log radius) into parts: a bin is a binary tree of
