@@ -163,9 +163,11 @@ struct Pair {
     j: u32,
     k: u32,
     shift: i8,
-    live: bool,
     excluded: Excluded,
 }
+
+/// [`Potential::links`] of a disc out of the front.
+const NOT_FRONT: u32 = u32::MAX;
 
 /// A heap entry: pair `slot` of generation `gen` may serve its part `[lo, hi]` of a bin at
 /// radius `r` with a site no lower than `key + (r − lo)` ([`bound`]), computed from the
@@ -343,8 +345,6 @@ enum Outcome {
     Keep,
     /// Not valid now; its exclusions grew: file the entry again ([`Potential::file`]).
     Refile,
-    /// A disc of the pair left the front: the pair is dead.
-    Dead,
 }
 
 /// Whether angle `th` lies on the arc from `u` counter-clockwise to `v` (radians, `u ≤ v`).
@@ -398,7 +398,14 @@ pub struct Potential {
     r_max: f64,
     tol: f64,
     discs: Vec<Disc>,
-    in_front: Vec<bool>,
+    /// For each disc, while it is in the front, the index in `lists` of the pairs (slot,
+    /// generation) made with it; [`NOT_FRONT`] once it left. Its pairs die when it leaves,
+    /// so that no search or purge ever has to look for pairs with a disc out of the front.
+    links: Vec<u32>,
+    /// Lists of the pairs of front discs (some since dead by the other disc leaving: a list
+    /// drops those before it grows), and the indices of the free ones.
+    lists: Vec<Vec<(u32, u16)>>,
+    free_lists: Vec<u32>,
     front: Grid,
     /// Smallest radius found with no free, reachable floor: none for it or any larger radius
     /// ever again (free reachable floor only shrinks with the radius and with time). The floor
@@ -419,10 +426,10 @@ pub struct Potential {
     pairs: Vec<Pair>,
     /// Generation of each pair slot, bumped when its pair dies: a queue entry of another
     /// generation is stale. Kept apart from the pairs so that discarding stale entries reads
-    /// 2 bytes per slot, not a whole pair. A slot dies at most twice per placement (in the
-    /// search, and in the purge after the placement's new pairs reused it), and stale entries
-    /// are purged at least every [`PURGE_MAX`] placements, so 16 bits never wrap round to a
-    /// stale entry's generation.
+    /// 2 bytes per slot, not a whole pair. Pairs die only when a disc leaves the front, after
+    /// the placement's new pairs are made, so a slot dies at most once per placement, and
+    /// stale entries are purged at least every [`PURGE_MAX`] placements: 16 bits never wrap
+    /// round to a stale entry's generation.
     gens: Vec<u16>,
     free_slots: Vec<u32>,
     /// Placements since the last purge.
@@ -474,7 +481,9 @@ impl Potential {
             r_max,
             tol: 1e-9 * 2.0 * r_min,
             discs: Vec::new(),
-            in_front: Vec::new(),
+            links: Vec::new(),
+            lists: Vec::new(),
+            free_lists: Vec::new(),
             front: Grid::new(width, r_max),
             floor_shut: f64::INFINITY,
             dead_floor: BTreeMap::new(),
@@ -505,9 +514,9 @@ impl Potential {
             .unwrap_or(self.bins.len() - 1)
     }
 
-    /// Whether both discs of pair `p` are still in the front (a pair with one buried is dead).
-    fn in_front_both(&self, p: &Pair) -> bool {
-        self.in_front[p.j as usize] && self.in_front[p.k as usize]
+    /// Whether disc `m` is in the front.
+    fn in_front(&self, m: u32) -> bool {
+        self.links[m as usize] != NOT_FRONT
     }
 
     fn pair_discs(&self, p: &Pair) -> (Disc, Disc) {
@@ -767,9 +776,6 @@ impl Potential {
     /// if valid, otherwise whether its entry stays as it is or is filed again.
     fn test_pair(&mut self, slot: u32, r: f64, ver: u8) -> Outcome {
         let p = &self.pairs[slot as usize];
-        if !self.in_front_both(p) {
-            return Outcome::Dead;
-        }
         if p.excluded.contains(r) {
             // Filed from the same exclusions, the entry would come out the same.
             if p.excluded.version() == ver {
@@ -910,7 +916,7 @@ impl Potential {
         let mut pending = std::mem::take(&mut self.bins[b].pending);
         for (slot, gen) in pending.drain(..) {
             let p = &self.pairs[slot as usize];
-            if self.gens[slot as usize] != gen || !self.in_front_both(p) {
+            if self.gens[slot as usize] != gen {
                 continue;
             }
             if let Some((i, key)) = self.file(slot, b) {
@@ -987,7 +993,6 @@ impl Potential {
                         }
                     }
                 }
-                Outcome::Dead => self.kill(top.slot),
             }
         }
         self.bins[b].put_back(&kept, &raised);
@@ -1008,21 +1013,30 @@ impl Potential {
         })
     }
 
-    fn kill(&mut self, slot: u32) {
-        let p = &mut self.pairs[slot as usize];
-        if p.live {
-            p.live = false;
-            self.gens[slot as usize] = self.gens[slot as usize].wrapping_add(1);
-            p.excluded = Excluded::default();
-            self.free_slots.push(slot);
+    /// Disc `m` left the front: its pairs die.
+    fn leave_front(&mut self, m: u32) {
+        let l = std::mem::replace(&mut self.links[m as usize], NOT_FRONT);
+        let mut list = std::mem::take(&mut self.lists[l as usize]);
+        for (slot, gen) in list.drain(..) {
+            if self.gens[slot as usize] == gen {
+                self.gens[slot as usize] = gen.wrapping_add(1);
+                self.pairs[slot as usize].excluded = Excluded::default();
+                self.free_slots.push(slot);
+            }
         }
+        self.lists[l as usize] = list;
+        self.free_lists.push(l);
     }
 
     /// Record a placed disc: front, new pairs, burials.
     fn add(&mut self, disc: Disc) {
         let n = self.discs.len() as u32;
         self.discs.push(disc);
-        self.in_front.push(true);
+        let l = self.free_lists.pop().unwrap_or_else(|| {
+            self.lists.push(Vec::new());
+            (self.lists.len() - 1) as u32
+        });
+        self.links.push(l);
         self.front.insert(n, disc);
         if self.floor_shut > self.r_min {
             self.floor_reach.disc_added(disc.x, disc.r);
@@ -1055,7 +1069,6 @@ impl Potential {
             j,
             k,
             shift,
-            live: true,
             excluded: Excluded::default(),
         };
         let (a, b) = self.pair_discs(&p);
@@ -1075,6 +1088,14 @@ impl Potential {
             }
         };
         let gen = self.gens[slot as usize];
+        for m in [j, k] {
+            let list = &mut self.lists[self.links[m as usize] as usize];
+            if list.len() == list.capacity() {
+                let gens = &self.gens;
+                list.retain(|&(s, g)| gens[s as usize] == g);
+            }
+            list.push((slot, gen));
+        }
         // Bins wholly outside [first, last] have no allowed radius.
         for bin in self
             .bins
@@ -1091,15 +1112,6 @@ impl Potential {
         self.since_purge = 0;
         self.pushed = 0;
         self.held = 0;
-        let dead: Vec<u32> = (0..self.pairs.len() as u32)
-            .filter(|&s| {
-                let p = &self.pairs[s as usize];
-                p.live && !self.in_front_both(p)
-            })
-            .collect();
-        for s in dead {
-            self.kill(s);
-        }
         let gens = &self.gens;
         let current = |e: &Entry2| gens[e.slot as usize] == e.gen;
         for bin in &mut self.bins {
@@ -1212,11 +1224,11 @@ impl Potential {
         while i < queue.len() {
             let m = queue[i];
             i += 1;
-            if !self.in_front[m as usize] {
+            if !self.in_front(m) {
                 continue;
             }
             if self.is_buried(m, m == n, &mut closed) {
-                self.in_front[m as usize] = false;
+                self.leave_front(m);
                 self.bounded.remove(&m);
                 let disc = self.discs[m as usize];
                 self.front.remove(m, disc);
@@ -1332,6 +1344,34 @@ mod tests {
     /// The sweep looks at the same [`DEAD_SCAN`] stretches as the look-up: a wide dead stretch
     /// with k narrow ones (found at a smaller radius, so not dropped as held by it) starting
     /// between its start and the point asked counts only while k < DEAD_SCAN, for both.
+    /// Every pair whose slot is in use has both discs in the front, and every list of a front
+    /// disc holds its pairs in use (fails when a disc leaves the front with a pair still
+    /// live, or when a list drops a live pair).
+    #[test]
+    fn pairs_die_with_their_discs() {
+        let mut p = Potential::new(6.0, 0.02, 0.1);
+        let mut rng = rng::from_seed(11);
+        for _ in 0..3000 {
+            let r = 0.02 + 0.08 * rng::uniform(&mut rng) * rng::uniform(&mut rng);
+            p.place(r, &mut rng);
+            let free: HashSet<u32> = p.free_slots.iter().copied().collect();
+            for (s, pair) in p.pairs.iter().enumerate() {
+                if free.contains(&(s as u32)) {
+                    continue;
+                }
+                for m in [pair.j, pair.k] {
+                    assert!(p.in_front(m), "pair {s} has disc {m} out of the front");
+                    let list = &p.lists[p.links[m as usize] as usize];
+                    assert!(
+                        list.contains(&(s as u32, p.gens[s])),
+                        "pair {s} not in the list of {m}"
+                    );
+                }
+            }
+        }
+        assert!(p.front_len() < p.discs.len() / 2, "too few burials to test");
+    }
+
     #[test]
     fn dead_sweep_keeps_the_lookup_window() {
         for k in 0..DEAD_SCAN + 3 {
