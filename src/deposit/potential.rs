@@ -1341,9 +1341,6 @@ mod tests {
         assert!(purges > 2, "{purges} purges");
     }
 
-    /// The sweep looks at the same [`DEAD_SCAN`] stretches as the look-up: a wide dead stretch
-    /// with k narrow ones (found at a smaller radius, so not dropped as held by it) starting
-    /// between its start and the point asked counts only while k < DEAD_SCAN, for both.
     /// Every pair whose slot is in use has both discs in the front, and every list of a front
     /// disc holds its pairs in use (fails when a disc leaves the front with a pair still
     /// live, or when a list drops a live pair).
@@ -1372,6 +1369,9 @@ mod tests {
         assert!(p.front_len() < p.discs.len() / 2, "too few burials to test");
     }
 
+    /// The sweep looks at the same [`DEAD_SCAN`] stretches as the look-up: a wide dead stretch
+    /// with k narrow ones (found at a smaller radius, so not dropped as held by it) starting
+    /// between its start and the point asked counts only while k < DEAD_SCAN, for both.
     #[test]
     fn dead_sweep_keeps_the_lookup_window() {
         for k in 0..DEAD_SCAN + 3 {
