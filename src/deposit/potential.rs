@@ -868,9 +868,9 @@ impl Potential {
     }
 
     /// Where pair `slot`'s entry goes in bin `b`: the smallest part holding all of its allowed
-    /// radii there, and its key in that part ([`Potential::key_in`]); `None` if it has no
-    /// allowed radius in the bin.
-    fn file(&self, slot: u32, b: usize) -> Option<(u8, u64)> {
+    /// radii there, its key in that part ([`Potential::key_in`]) and the version of the
+    /// exclusions it was keyed from; `None` if it has no allowed radius in the bin.
+    fn file(&self, slot: u32, b: usize) -> Option<(u8, u64, u8)> {
         let p = &self.pairs[slot as usize];
         let bin = &self.bins[b];
         // A pair left no radius in the bin is found so without reading its discs.
@@ -881,7 +881,7 @@ impl Potential {
         let starts = p.excluded.allowed_starts((first, last));
         let (a, c) = self.pair_discs(p);
         let key = Self::key_in(starts, (a, c, PairFrame::new(a, c)), part.lo, part.hi)?;
-        Some((i as u8, key))
+        Some((i as u8, key, p.excluded.version()))
     }
 
     /// The heap key of a pair in the bin `[lo, hi]`, from the starts of its allowed stretches
@@ -915,12 +915,10 @@ impl Potential {
     fn key_pending(&mut self, b: usize) {
         let mut pending = std::mem::take(&mut self.bins[b].pending);
         for (slot, gen) in pending.drain(..) {
-            let p = &self.pairs[slot as usize];
             if self.gens[slot as usize] != gen {
                 continue;
             }
-            if let Some((i, key)) = self.file(slot, b) {
-                let ver = p.excluded.version();
+            if let Some((i, key, ver)) = self.file(slot, b) {
                 self.bins[b].parts[i as usize].heap.push(Reverse(Entry2 {
                     key,
                     slot,
@@ -984,8 +982,7 @@ impl Potential {
                 }
                 Outcome::Keep => kept.push((i, top)),
                 Outcome::Refile => {
-                    if let Some((j, key)) = self.file(top.slot, b) {
-                        let ver = self.pairs[top.slot as usize].excluded.version();
+                    if let Some((j, key, ver)) = self.file(top.slot, b) {
                         if j == i && key <= top.key {
                             kept.push((i, Entry2 { ver, ..top }));
                         } else {
