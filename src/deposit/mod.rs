@@ -11,6 +11,7 @@
 pub mod circle;
 pub mod cover;
 pub mod floor;
+pub mod floor_cover;
 pub mod floor_reach;
 pub mod grid;
 pub mod pairs;

@@ -23,7 +23,8 @@
 //!   draws by length over the reachable ones; either way the position is uniform over the free
 //!   reachable floor. Stretches found unreachable are remembered for ever, and floor points
 //!   found reachable are remembered until a new disc comes near their proof
-//!   ([`super::floor_reach`]).
+//!   ([`super::floor_reach`]). A draw, or a stretch free of the front, in a floor cell that a
+//!   placed disc covers for every radius is turned down at once ([`super::floor_cover`]).
 //! - **Pairs.** Every pair of front discs close enough to hold a disc between them is a
 //!   candidate, with the set of radii for which it provably cannot ([`super::pairs`]). The radius
 //!   range of the sample is cut into geometric bins, each a binary tree of parts; a pair's
@@ -44,6 +45,7 @@
 
 use super::circle::{self, PairFrame, TOP};
 use super::floor;
+use super::floor_cover::FloorCover;
 use super::floor_reach::FloorReach;
 use super::grid::{Entry, Grid};
 use super::pairs::{self, Excluded};
@@ -418,6 +420,8 @@ pub struct Potential {
     /// How many of `dead_floor`'s stretches cross the periodic edge (end beyond L).
     dead_floor_wrapping: usize,
     floor_reach: FloorReach,
+    /// Floor cells covered for every radius, where a floor draw is turned down at once.
+    floor_cover: FloorCover,
     /// Floor draws tried before the floor is enumerated ([`floor_tries`]).
     floor_tries: usize,
     /// Angles on front discs' dilated circles (at r_min) known to lie on bounded faces.
@@ -489,6 +493,7 @@ impl Potential {
             dead_floor: BTreeMap::new(),
             dead_floor_wrapping: 0,
             floor_reach: FloorReach::new(width),
+            floor_cover: FloorCover::new(width, r_min),
             floor_tries: floor_tries(width, r_max),
             bounded: HashMap::new(),
             bins,
@@ -618,12 +623,21 @@ impl Potential {
                 if b <= a {
                     return false;
                 }
-                // A stretch known to hold a reachable point cannot lie in a dead one, so the
-                // cheaper and (three times) likelier test goes first.
-                if self.front.is_empty() || reach.known(a, b) {
+                if self.front.is_empty() {
                     return true;
                 }
-                if known_dead.dead(rem_period(0.5 * (a + b), self.width), r) {
+                // Free of the front but covered by a disc that left it: unreachable, as a
+                // connected free stretch lies in one face ([`super::floor_cover`]).
+                let mid = rem_period(0.5 * (a + b), self.width);
+                if self.floor_cover.covered(mid) {
+                    return false;
+                }
+                // A stretch known to hold a reachable point cannot lie in a dead one, so the
+                // cheaper and (three times) likelier test goes first.
+                if reach.known(a, b) {
+                    return true;
+                }
+                if known_dead.dead(mid, r) {
                     return false;
                 }
                 match judge_floor(&walker, a, b, &mut visited) {
@@ -676,6 +690,7 @@ impl Potential {
                     }
                     if self.floor_shut <= self.r_min {
                         self.floor_reach.clear();
+                        self.floor_cover.clear();
                     }
                     return None;
                 }
@@ -736,6 +751,9 @@ impl Potential {
     fn floor_point_open(&mut self, x: f64, r: f64) -> bool {
         if self.front.is_empty() {
             return true;
+        }
+        if self.floor_cover.covered(x) {
+            return false;
         }
         let Some((a, b)) = self.floor_stretch_at(x, r) else {
             return false;
@@ -1037,6 +1055,7 @@ impl Potential {
         self.front.insert(n, disc);
         if self.floor_shut > self.r_min {
             self.floor_reach.disc_added(disc.x, disc.r);
+            self.floor_cover.disc_added(disc);
         }
         let mut partners = std::mem::take(&mut self.scratch.partners);
         self.front
