@@ -69,12 +69,18 @@ const PART_LEVELS: u32 = 5;
 /// How many floor abscissae are drawn uniformly over a box of width `width` for one disc
 /// (largest radius `r_max`), each taken if it is free and reachable, before the free
 /// reachable floor is enumerated and drawn from by its length ([`floor::pick`], with one draw
-/// more). Either way the position is uniform over the free reachable floor. A try costs a look
-/// around one point, the enumeration a pass over the whole floor, about one disc per `2 r_max`
-/// of width: so the tries grow with the width, as that pass does.
+/// more). Either way the position is uniform over the free reachable floor. A try costs one
+/// bit where a placed disc covers the floor for every radius ([`super::floor_cover`]; most of
+/// the floor once it fills) and a look around one point elsewhere, the enumeration a pass over
+/// the whole floor, about one disc per `2 r_max` of width: so the tries grow with the width, as
+/// that pass does, [`FLOOR_TRIES_PER_COLUMN`] per `2 r_max`.
 pub fn floor_tries(width: f64, r_max: f64) -> usize {
-    16 + (width / (2.0 * r_max)) as usize
+    16 + (FLOOR_TRIES_PER_COLUMN * width / (2.0 * r_max)) as usize
 }
+/// Floor tries per `2 r_max` of box width ([`floor_tries`]). Of 1, 2, 4, 8 and 16, 4 ran the
+/// fewest instructions at L = 100 d_max and within 0.3 % of the fewest (2) at L = 1000
+/// (s = 0.97, 3·10^4 discs; README, Speed).
+const FLOOR_TRIES_PER_COLUMN: f64 = 4.0;
 /// Dead floor stretches looked at (leftwards) for one floor point.
 const DEAD_SCAN: usize = 8;
 /// Fewest placements between two purges of dead queue entries. A purge reads every entry, so
