@@ -120,7 +120,7 @@ mod tests {
 
     proptest! {
         /// A marked point is covered, at every radius from r_min up, by the exclusion of a disc
-        /// added (ends included, on the image nearest the point), as the engine tests it.
+        /// added (ends included, on one of its periodic images), as the engine tests it.
         #[test]
         fn marked_means_excluded_at_every_larger_radius(
             discs in proptest::collection::vec((0.0..10.0f64, 0.0..1.5f64, 0.02..0.5f64), 1..30),
