@@ -96,6 +96,41 @@ pub fn arc_gaps(covered: &mut Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     circle_gaps(covered, TAU)
 }
 
+/// The stretches `(from, to)` of `stretches` (`from` in `[0, period)`, `to ≤ from + period`,
+/// sorted by `from`, as [`circle_gaps`] gives them), each widened by `margin` (≥ 0) on both
+/// sides and merged where they overlap, across the periodic edge too: windows `(lo, hi)`,
+/// disjoint, sorted by `lo`, the first possibly starting below 0 and the last possibly ending
+/// beyond `period`. `None` when they do not leave some of the circle of circumference `period`
+/// between them.
+pub fn windows(stretches: &[(f64, f64)], margin: f64, period: f64) -> Option<Vec<(f64, f64)>> {
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(stretches.len());
+    for &(a, b) in stretches {
+        let (lo, hi) = (a - margin, b + margin);
+        match out.last_mut() {
+            Some(w) if lo <= w.1 => w.1 = w.1.max(hi),
+            _ => out.push((lo, hi)),
+        }
+    }
+    // The last window reaching the first one's image a period on: one window across the edge.
+    if out.len() > 1 && out[out.len() - 1].1 >= out[0].0 + period {
+        let (lo, hi) = out.pop().unwrap_or_default();
+        out[0] = ((lo - period).min(out[0].0), (hi - period).max(out[0].1));
+    }
+    let apart = out.windows(2).all(|w| w[0].1 < w[1].0);
+    let total: f64 = out.iter().map(|w| w.1 - w.0).sum();
+    let closes = out.len() > 1 && out[out.len() - 1].1 >= out[0].0 + period;
+    (apart && !closes && total < period).then_some(out)
+}
+
+/// Whether the stretch `(a, b)` (`a` in `[0, period)`, `a ≤ b ≤ a + period`) lies wholly in one
+/// of `windows` ([`windows`]), on one of its periodic images.
+pub fn in_windows(windows: &[(f64, f64)], (a, b): (f64, f64), period: f64) -> bool {
+    [-period, 0.0, period].into_iter().any(|s| {
+        let i = windows.partition_point(|w| w.0 <= a + s);
+        i > 0 && b + s <= windows[i - 1].1
+    })
+}
+
 /// Canonical pieces of floor stretches `(from, to)` (from in `[0, L)`): stretches crossing `L`
 /// are split at it, and the pieces are sorted by start.
 pub fn canonical_pieces(stretches: &[(f64, f64)], width: f64) -> Vec<(f64, f64)> {
@@ -187,6 +222,28 @@ mod tests {
                 want.iter().map(|a| a.0.to_bits()).collect::<Vec<_>>()
             );
         }
+    }
+
+    #[test]
+    fn windows_merge_across_the_edge_and_hold_what_they_cover() {
+        let w = windows(&[(1.0, 2.0), (2.05, 3.0), (6.0, 7.0)], 0.1, 10.0).unwrap();
+        assert_eq!(w, vec![(0.9, 3.1), (5.9, 7.1)]);
+        assert!(in_windows(&w, (0.95, 3.05), 10.0));
+        assert!(!in_windows(&w, (0.85, 1.5), 10.0));
+        assert!(!in_windows(&w, (2.0, 6.5), 10.0));
+        assert!(in_windows(&w, (6.5, 6.6), 10.0));
+        // A stretch across the edge, and one just left of it that joins it there.
+        let w = windows(&[(0.5, 1.0), (9.0, 10.5)], 0.1, 10.0).unwrap();
+        assert_eq!(w.len(), 1);
+        assert!((w[0].0 + 1.1).abs() < 1e-12 && (w[0].1 - 1.1).abs() < 1e-12);
+        assert!(in_windows(&w, (9.5, 10.9), 10.0));
+        assert!(in_windows(&w, (0.2, 0.9), 10.0));
+        assert!(!in_windows(&w, (0.2, 1.3), 10.0));
+        // Windows that close the circle, or cover it, leave nothing out.
+        assert!(windows(&[(0.0, 5.0), (5.1, 9.95)], 0.1, 10.0).is_none());
+        assert!(windows(&[(3.0, 13.0)], 0.0, 10.0).is_none());
+        assert_eq!(windows(&[], 0.1, 10.0), Some(vec![]));
+        assert!(!in_windows(&[], (1.0, 2.0), 10.0));
     }
 
     #[test]

@@ -164,6 +164,12 @@ impl FloorReach {
         }
     }
 
+    /// Whether some floor point is known reachable (for some radius, hence for the smallest):
+    /// it is free too, as a disc covering it would lie near its proof's path.
+    pub fn holds_any(&self) -> bool {
+        self.points.len() > self.voided
+    }
+
     /// Forget everything (the floor phase is over).
     pub fn clear(&mut self) {
         self.points.clear();
@@ -377,6 +383,7 @@ mod tests {
     #[test]
     fn known_for_smaller_radii_inside_the_stretch() {
         let mut f = FloorReach::new(10.0);
+        assert!(!f.holds_any());
         f.insert(4.0, 0.2, 4.0, 4.0);
         assert!(f.sweep_known(3.5, 4.5, 0.2));
         assert!(f.sweep_known(3.5, 4.5, 0.1));
@@ -398,8 +405,10 @@ mod tests {
         f.insert(4.0, 0.2, 3.0, 5.0);
         f.disc_added(8.0, 0.5);
         assert!(f.sweep_known(3.9, 4.1, 0.1));
+        assert!(f.holds_any());
         f.disc_added(5.6, 0.5);
         assert!(!f.sweep_known(3.9, 4.1, 0.1));
+        assert!(!f.holds_any());
         f.insert(0.1, 0.2, -0.5, 0.1);
         f.disc_added(9.4, 0.1);
         assert!(!f.sweep_known(0.0, 0.2, 0.1));

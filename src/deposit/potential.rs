@@ -21,7 +21,10 @@
 //!   the box ([`floor_tries`]) and takes the first that is free and reachable, which needs a
 //!   look around that point only. When none is, it enumerates the free floor stretches and
 //!   draws by length over the reachable ones; either way the position is uniform over the free
-//!   reachable floor. Stretches found unreachable are remembered for ever, and floor points
+//!   reachable floor. The stretches an enumeration of the whole floor found are kept while
+//!   they are few: for a disc no smaller, the floor is enumerated within them only. When the
+//!   floor is full at one radius, it is enumerated at the smallest only if no point is
+//!   remembered reachable. Stretches found unreachable are remembered for ever, and floor points
 //!   found reachable are remembered until a new disc comes near their proof
 //!   ([`super::floor_reach`]). A draw, or a stretch free of the front, in a floor cell that a
 //!   placed disc covers for every radius is turned down at once ([`super::floor_cover`]).
@@ -81,6 +84,12 @@ pub fn floor_tries(width: f64, r_max: f64) -> usize {
 /// fewest instructions at L = 100 d_max and within 0.3 % of the fewest (2) at L = 1000
 /// (s = 0.97, 3·10^4 discs; README, Speed).
 const FLOOR_TRIES_PER_COLUMN: f64 = 4.0;
+/// Free reachable floor stretches, per `2 r_max` of box width, within which an enumeration
+/// looks rather than at the whole floor ([`Potential::floor_pieces`]). Looking within one
+/// lists the front discs of about two grid cells by three, a pass over the whole floor those
+/// of one row of cells: of 0.015, 1/16, 1/4 and 1, 1/16 ran the fewest instructions at
+/// L = 1000 d_max (s = 0.97, 3·10^4 discs; README, Speed).
+const FLOOR_OPEN_PER_COLUMN: f64 = 1.0 / 16.0;
 /// Dead floor stretches looked at (leftwards) for one floor point.
 const DEAD_SCAN: usize = 8;
 /// Fewest placements between two purges of dead queue entries. A purge reads every entry, so
@@ -426,6 +435,15 @@ pub struct Potential {
     /// How many of `dead_floor`'s stretches cross the periodic edge (end beyond L).
     dead_floor_wrapping: usize,
     floor_reach: FloorReach,
+    /// The radius of the last enumeration of the whole floor and the free reachable floor
+    /// stretches it found (as [`floor::circle_gaps`] gives them), or `None` before the first.
+    /// Every floor point free and reachable now or later for a disc as large or larger lies in
+    /// one of them (free reachable floor only shrinks with the radius and with time), so an
+    /// enumeration for such a disc looks only there.
+    floor_open: Option<(f64, Vec<(f64, f64)>)>,
+    /// Most stretches of [`Potential::floor_open`] that an enumeration looks within, rather
+    /// than at the whole floor ([`FLOOR_OPEN_PER_COLUMN`] per `2 r_max` of box width).
+    floor_open_max: usize,
     /// Floor cells covered for every radius, where a floor draw is turned down at once.
     floor_cover: FloorCover,
     /// Floor draws tried before the floor is enumerated ([`floor_tries`]).
@@ -499,6 +517,8 @@ impl Potential {
             dead_floor: BTreeMap::new(),
             dead_floor_wrapping: 0,
             floor_reach: FloorReach::new(width),
+            floor_open: None,
+            floor_open_max: (FLOOR_OPEN_PER_COLUMN * width / (2.0 * r_max)) as usize,
             floor_cover: FloorCover::new(width, r_min),
             floor_tries: floor_tries(width, r_max),
             bounded: HashMap::new(),
@@ -602,20 +622,59 @@ impl Potential {
     }
 
     /// The floor stretches `(start, length)` that front discs cover for a disc of radius `r`
-    /// (their floor exclusions), into `covered` (cleared first), for [`floor::circle_gaps`].
-    fn floor_covered(&self, r: f64, covered: &mut Vec<(f64, f64)>) {
+    /// (their floor exclusions), into `covered` (cleared first), for [`floor::circle_gaps`]:
+    /// every one that meets one of `windows` ([`floor::windows`]), or every one.
+    fn floor_covered(&self, r: f64, windows: Option<&[(f64, f64)]>, covered: &mut Vec<(f64, f64)>) {
         covered.clear();
-        self.front.for_each_in_band(0.0, r, r, |e| {
-            if let Some(w) = circle::floor_exclusion(e.disc, r) {
-                covered.push((e.disc.x - w, 2.0 * w));
+        let mut push = |l: Disc| {
+            if let Some(w) = circle::floor_exclusion(l, r) {
+                covered.push((l.x - w, 2.0 * w));
             }
-        });
+        };
+        match windows {
+            None => self.front.for_each_in_band(0.0, r, r, |e| push(e.disc)),
+            Some(windows) => {
+                for &(lo, hi) in windows {
+                    self.front
+                        .for_each_rect([lo, hi], [0.0, r], r, |e| push(self.discs[e.id as usize]));
+                }
+            }
+        }
     }
 
-    /// Free floor stretches `(from, to)` at radius `r` that are reachable, canonical pieces.
+    /// Free reachable floor stretches `(from, to)` at radius `r`, canonical pieces: found within
+    /// those of the last enumeration of the whole floor kept ([`Potential::floor_open`]) when
+    /// that was for a radius no larger than `r` and found few enough of them
+    /// ([`Potential::floor_open_max`]), and on the whole floor otherwise. A whole-floor
+    /// enumeration is kept when it finds few enough, or when none is kept yet.
     fn floor_pieces(&mut self, r: f64) -> Vec<(f64, f64)> {
+        let gaps = match self.floor_open.take() {
+            Some((r_open, open)) if r_open <= r && open.len() <= self.floor_open_max => {
+                let gaps = self.reachable_gaps(r, Some(&open));
+                self.floor_open = Some((r_open, open));
+                gaps
+            }
+            last => {
+                let gaps = self.reachable_gaps(r, None);
+                if gaps.len() <= self.floor_open_max || last.is_none() {
+                    self.floor_open = Some((r, gaps.clone()));
+                } else {
+                    self.floor_open = last;
+                }
+                gaps
+            }
+        };
+        floor::canonical_pieces(&gaps, self.width)
+    }
+
+    /// Free reachable floor stretches `(from, to)` at radius `r`, as [`floor::circle_gaps`]
+    /// gives them: all of them, or (`within`) those lying in the stretches `within` (sorted
+    /// by start, as `circle_gaps` gives them), widened by a margin far above rounding.
+    fn reachable_gaps(&mut self, r: f64, within: Option<&[(f64, f64)]>) -> Vec<(f64, f64)> {
+        let margin = 1e-9 * (self.width + self.r_max);
+        let windows = within.and_then(|s| floor::windows(s, margin, self.width));
         let mut covered = std::mem::take(&mut self.scratch.covered);
-        self.floor_covered(r, &mut covered);
+        self.floor_covered(r, windows.as_deref(), &mut covered);
         let walker = self.walker(r);
         let mut visited = Vec::new();
         let mut dead = Vec::new();
@@ -627,6 +686,14 @@ impl Potential {
             .into_iter()
             .filter(|&(a, b)| {
                 if b <= a {
+                    return false;
+                }
+                // Outside the windows the discs were not all listed: such a gap need not be
+                // free, and no free reachable floor lies there.
+                if windows
+                    .as_ref()
+                    .is_some_and(|w| !floor::in_windows(w, (a, b), self.width))
+                {
                     return false;
                 }
                 if self.front.is_empty() {
@@ -663,7 +730,7 @@ impl Potential {
         for (a, b) in dead {
             self.add_dead_floor(a, b, r);
         }
-        floor::canonical_pieces(&gaps, self.width)
+        gaps
     }
 
     fn place_on_floor(&mut self, r: f64, rng: &mut PackRng) -> Option<Placement> {
@@ -691,12 +758,16 @@ impl Potential {
                     // none for a disc as large or larger ever again, and none at r_min none at
                     // all.
                     self.floor_shut = r;
-                    if r > self.r_min && self.floor_pieces(self.r_min).is_empty() {
+                    if r > self.r_min
+                        && !self.floor_reach.holds_any()
+                        && self.floor_pieces(self.r_min).is_empty()
+                    {
                         self.floor_shut = self.r_min;
                     }
                     if self.floor_shut <= self.r_min {
                         self.floor_reach.clear();
                         self.floor_cover.clear();
+                        self.floor_open = None;
                     }
                     return None;
                 }
@@ -1516,7 +1587,7 @@ mod tests {
                 }
             }
             let mut covered = Vec::new();
-            p.floor_covered(r, &mut covered);
+            p.floor_covered(r, None, &mut covered);
             let gaps = floor::circle_gaps(&mut covered, width);
             let eps = 1e-9 * width;
             for u in us {
@@ -1544,6 +1615,40 @@ mod tests {
                     (found, gap) => {
                         proptest::prop_assert!(false, "x {x}: found {found:?}, gap {gap:?}")
                     }
+                }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig {
+            cases: 128,
+            ..proptest::prelude::ProptestConfig::default()
+        })]
+
+        /// The free reachable floor found within the stretches still open at r_min is that of
+        /// the whole floor, bit for bit: an enumeration before every placement of beds of up to
+        /// 200 discs, at a random radius each, in boxes 5 to 40 largest radii wide, until the
+        /// floor shuts. Windows that left out a stretch's ends, or a gap listed without the
+        /// discs of its neighbourhood, fail it.
+        #[test]
+        fn floor_found_within_the_open_stretches_is_the_whole_floors(
+            seed in proptest::prelude::any::<u64>(),
+            n in 1usize..200,
+            width in 2.5f64..20.0,
+        ) {
+            let mut rng = rng::from_seed(seed);
+            let mut p = Potential::new(width, 0.02, 0.5);
+            p.floor_open_max = usize::MAX;
+            for _ in 0..n {
+                if p.floor_shut <= p.r_min {
+                    break;
+                }
+                let q = 0.02 + 0.48 * rng::uniform(&mut rng);
+                let whole = floor::canonical_pieces(&p.reachable_gaps(q, None), width);
+                proptest::prop_assert_eq!(p.floor_pieces(q), whole);
+                if p.place(0.02 + 0.48 * rng::uniform(&mut rng), &mut rng).is_none() {
+                    break;
                 }
             }
         }
