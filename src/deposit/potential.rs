@@ -76,7 +76,7 @@ const PART_LEVELS: u32 = 5;
 /// bit where a placed disc covers the floor for every radius ([`super::floor_cover`]; most of
 /// the floor once it fills) and a look around one point elsewhere, the enumeration a pass over
 /// the whole floor, about one disc per `2 r_max` of width: so the tries grow with the width, as
-/// that pass does, [`FLOOR_TRIES_PER_COLUMN`] per `2 r_max`.
+/// that pass does, `FLOOR_TRIES_PER_COLUMN` per `2 r_max`.
 pub fn floor_tries(width: f64, r_max: f64) -> usize {
     16 + (FLOOR_TRIES_PER_COLUMN * width / (2.0 * r_max)) as usize
 }
@@ -86,9 +86,10 @@ pub fn floor_tries(width: f64, r_max: f64) -> usize {
 const FLOOR_TRIES_PER_COLUMN: f64 = 4.0;
 /// Free reachable floor stretches, per `2 r_max` of box width, within which an enumeration
 /// looks rather than at the whole floor ([`Potential::floor_pieces`]). Looking within one
-/// lists the front discs of about two grid cells by three, a pass over the whole floor those
-/// of one row of cells: of 0.015, 1/16, 1/4 and 1, 1/16 ran the fewest instructions at
-/// L = 1000 d_max (s = 0.97, 3·10^4 discs; README, Speed).
+/// lists the front discs of about two grid cells by three (by the query's reach, not
+/// counted), a pass over the whole floor those of one row of cells: of 0.015, 1/16, 1/4 and 1,
+/// 1/16 ran the fewest instructions at L = 1000 d_max (s = 0.97, 3·10^4 discs, before the
+/// shortcut of [`FloorReach::holds_any`]; with it, 1/16 against 1/4 only; README, Speed).
 const FLOOR_OPEN_PER_COLUMN: f64 = 1.0 / 16.0;
 /// Dead floor stretches looked at (leftwards) for one floor point.
 const DEAD_SCAN: usize = 8;
@@ -1626,11 +1627,11 @@ mod tests {
             ..proptest::prelude::ProptestConfig::default()
         })]
 
-        /// The free reachable floor found within the stretches still open at r_min is that of
-        /// the whole floor, bit for bit: an enumeration before every placement of beds of up to
-        /// 200 discs, at a random radius each, in boxes 5 to 40 largest radii wide, until the
-        /// floor shuts. Windows that left out a stretch's ends, or a gap listed without the
-        /// discs of its neighbourhood, fail it.
+        /// The free reachable floor found within the stretches kept from an earlier
+        /// whole-floor enumeration (kept however many) is that of the whole floor, bit for
+        /// bit: an enumeration before every placement of beds of up to 200 discs, at a random
+        /// radius each, in boxes 5 to 40 largest radii wide, until the floor shuts. Windows
+        /// narrowed below the stretches' ends, or gaps taken outside the windows, fail it.
         #[test]
         fn floor_found_within_the_open_stretches_is_the_whole_floors(
             seed in proptest::prelude::any::<u64>(),
