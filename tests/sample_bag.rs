@@ -1,10 +1,13 @@
 //! The shipped recording `bags/sample.mcap` (made by `polypack demo --n-min 2000 --width 20
 //! --batch-size 250 --batch-period-ms 60000 --id sample`) stays readable: every topic is
-//! there, the request decodes, every particle batch decodes and the batches add up to the run.
+//! there, the request decodes, every particle batch decodes and the batches add up to the run,
+//! and its discs are, bit for bit, the bed this engine deposits for its request (re-record it
+//! with that command when the engine's packings change).
 #![cfg(feature = "mcap")]
 
 use std::path::Path;
 
+use polypack::deposit::Deposition;
 use polypack::geometry::Particle;
 use polypack::msgs::polypack_msgs::{Descriptors, PackingRequest, ParticleBatch, RunStatus};
 use polypack::msgs::RosMessage;
@@ -68,6 +71,15 @@ fn sample_bag_messages_decode() {
             discs.push(Particle::try_from(p).expect("valid disc"));
         }
     }
+    let spec = polypack::node::request::request_spec(req).expect("spec");
+    let direct: Vec<Particle> = Deposition::new(&spec)
+        .expect("deposition")
+        .collect::<Result<_, _>>()
+        .expect("deposits");
+    assert!(
+        discs == direct,
+        "the recorded bed is not this engine's packing of its request: re-record bags/sample.mcap"
+    );
     let d = descriptors.expect("descriptors recorded");
     assert_eq!(d.n_particles as usize, discs.len());
     assert!(discs.len() >= 1900, "{}", discs.len());
