@@ -82,7 +82,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<Particle>, OutputError> {
     Ok(out)
 }
 
-/// Read a file written by [`write`].
+/// Read a file written by [`write()`].
 pub fn read(path: &Path) -> Result<Vec<Particle>, OutputError> {
     let text = std::fs::read_to_string(path).map_err(|source| OutputError::Read {
         path: path.to_path_buf(),

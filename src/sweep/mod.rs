@@ -4,7 +4,7 @@
 //! resumes where it stopped: on start the rows already written are read back and their
 //! depositions skipped.
 //!
-//! Descriptors use [`DescribeParams::default`] (SPEC §4). A deposition whose engine or
+//! Descriptors use [`DescribeParams::default`](crate::analysis::DescribeParams::default) (SPEC §4). A deposition whose engine or
 //! descriptors fail is recorded as a row with its error (it would fail again) and reported.
 
 pub mod config;

@@ -1,5 +1,5 @@
 //! The sweep's result files, append-only and crash-safe:
-//! - `results.csv`: one row per finished deposition ([`HEADER`]): every parameter, the seed,
+//! - `results.csv`: one row per finished deposition ([`header`]): every parameter, the seed,
 //!   `N_p`, wall times, every scalar descriptor and `P_k` for k = 0…15 plus `p_16plus`
 //!   (fraction with 16 or more contacts); the last column, `error`, is empty for a good row and
 //!   otherwise says why the deposition or its descriptors failed (such rows are final: the

@@ -18,7 +18,7 @@ float64 anisotropy_half
 float64 psi4
 # Bond order psi_6 = |<exp(6 i theta)>| over contacts.
 float64 psi6
-# Mean centre distance of contact pairs over the number-mean diameter (l/<d>).
+# Mean centre distance of contact pairs over the number-mean diameter (l / mean d).
 float64 contact_distance_ratio
 # Number of contacts in the window.
 uint64 n_contacts
