@@ -62,7 +62,7 @@ use std::f64::consts::TAU;
 /// Ratio between the largest and the smallest radius of one search bin. Wider bins key each
 /// new pair into fewer bins, and a search is expected to pop more entries (not counted); of the
 /// ratios 1.08–2.0 tried, 1.25 ran within 0.7 % of the fewest instructions at L = 100 d_max and
-/// fewer than 1.3 at L = 400 and 1000 (README, Speed).
+/// fewer than 1.3 at L = 400 and 1000 (`docs/speed-history.md`).
 const BIN_RATIO: f64 = 1.25;
 /// Most search bins.
 const MAX_BINS: usize = 64;
@@ -82,14 +82,15 @@ pub fn floor_tries(width: f64, r_max: f64) -> usize {
 }
 /// Floor tries per `2 r_max` of box width ([`floor_tries`]). Of 1, 2, 4, 8 and 16, 4 ran the
 /// fewest instructions at L = 100 d_max and within 0.3 % of the fewest (2) at L = 1000
-/// (s = 0.97, 3·10^4 discs; README, Speed).
+/// (s = 0.97, 3·10^4 discs; `docs/speed-history.md`).
 const FLOOR_TRIES_PER_COLUMN: f64 = 4.0;
 /// Free reachable floor stretches, per `2 r_max` of box width, within which an enumeration
 /// looks rather than at the whole floor ([`Potential::floor_pieces`]). Looking within one
 /// lists the front discs of about two grid cells by three (by the query's reach, not
 /// counted), a pass over the whole floor those of one row of cells: of 0.015, 1/16, 1/4 and 1,
 /// 1/16 ran the fewest instructions at L = 1000 d_max (s = 0.97, 3·10^4 discs, before the
-/// shortcut of [`FloorReach::holds_any`]; with it, 1/16 against 1/4 only; README, Speed).
+/// shortcut of [`FloorReach::holds_any`]; with it, 1/16 against 1/4 only;
+/// `docs/speed-history.md`).
 const FLOOR_OPEN_PER_COLUMN: f64 = 1.0 / 16.0;
 /// Dead floor stretches looked at (leftwards) for one floor point.
 const DEAD_SCAN: usize = 8;
