@@ -70,11 +70,12 @@ impl PairFrame {
 
 /// The point of disc `s`'s surface that a disc centred at `p` touches.
 pub fn contact_point(p: [f64; 2], s: Disc) -> [f64; 2] {
-    contact_point_at(p, s, (p[0] - s.x).hypot(p[1] - s.y))
+    let (dx, dy) = (p[0] - s.x, p[1] - s.y);
+    contact_point_at(p, s, (dx * dx + dy * dy).sqrt())
 }
 
-/// [`contact_point`] given the distance `d` from `p` to `s`'s centre (`hypot` of the
-/// separation, either sign).
+/// [`contact_point`] given the distance `d` from `p` to `s`'s centre (the length of the
+/// separation, to rounding).
 pub fn contact_point_at(p: [f64; 2], s: Disc, d: f64) -> [f64; 2] {
     let (dx, dy) = (p[0] - s.x, p[1] - s.y);
     [s.x + dx * s.r / d, s.y + dy * s.r / d]

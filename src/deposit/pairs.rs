@@ -200,7 +200,7 @@ fn tangency_splits(a: Disc, b: Disc, c: Disc, out: &mut Radii) -> Option<()> {
     let (bx, by) = (b.x - a.x, b.y - a.y);
     let (cx, cy) = (c.x - a.x, c.y - a.y);
     let det = bx * cy - by * cx;
-    if det.abs() <= 1e-12 * bx.hypot(by) * cx.hypot(cy) {
+    if det * det <= 1e-24 * (bx * bx + by * by) * (cx * cx + cy * cy) {
         return None;
     }
     let (b0, b1) = (0.5 * (bx * bx + by * by - b.r * b.r + a.r * a.r), a.r - b.r);

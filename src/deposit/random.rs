@@ -434,7 +434,7 @@ impl RandomFall {
             if !(d2 < (big * (1.0 + 2e-9)).powi(2) && d2 > (big * (1.0 - 2e-9)).powi(2)) {
                 continue;
             }
-            let d = dx.hypot(dy);
+            let d = d2.sqrt();
             if (d - big).abs() <= 1e-9 * big {
                 match touching.iter_mut().find(|t| t.0.same_image(&e)) {
                     Some(t) => t.1 = Some(d),
