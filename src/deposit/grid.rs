@@ -105,8 +105,8 @@ impl Grid {
     }
 
     /// The stored columns of the unwrapped columns `c0..=c1`, in order, each with its
-    /// periodic shift of x (a multiple of the box width).
-    fn columns(&self, c0: i64, c1: i64) -> impl Iterator<Item = (usize, f64)> + '_ {
+    /// periodic shift of x (a multiple of the box width); clone it to walk them again.
+    fn columns(&self, c0: i64, c1: i64) -> impl Iterator<Item = (usize, f64)> + Clone + '_ {
         columns(c0, c1, self.ncols).map(|(col, lap)| (col as usize, lap as f64 * self.width))
     }
 
@@ -160,19 +160,21 @@ impl Grid {
         true
     }
 
-    /// Highest row occupied in the columns `c0..=c1` (unwrapped indices).
-    fn top_in(&self, c0: i64, c1: i64) -> i64 {
-        if c1 - c0 + 1 >= self.ncols {
+    /// Highest row occupied in the columns `cols` (`n` of them, as [`Grid::columns`] gives).
+    fn top_in(&self, cols: impl Iterator<Item = (usize, f64)>, n: i64) -> i64 {
+        if n >= self.ncols {
             return self.top_row;
         }
-        self.columns(c0, c1)
-            .map(|(col, _)| self.col_top[col])
-            .max()
-            .unwrap_or(-1)
+        cols.map(|(col, _)| self.col_top[col]).max().unwrap_or(-1)
     }
 
-    fn scan(&self, row: i64, c0: i64, c1: i64, f: &mut impl FnMut(Entry) -> bool) -> bool {
-        for (col, shift) in self.columns(c0, c1) {
+    fn scan(
+        &self,
+        row: i64,
+        cols: impl Iterator<Item = (usize, f64)>,
+        f: &mut impl FnMut(Entry) -> bool,
+    ) -> bool {
+        for (col, shift) in cols {
             for e in &self.cells[self.index(row, col as i64)] {
                 let mut e = *e;
                 e.disc.x += shift;
@@ -199,8 +201,11 @@ impl Grid {
             return false;
         }
         let (c0, c1) = (self.unwrapped_col(x[0] - m), self.unwrapped_col(x[1] + m));
-        let r1 = self.row(y[1] + m).min(self.top_in(c0, c1));
-        (self.row(y[0] - m)..=r1).any(|row| self.scan(row, c0, c1, &mut f))
+        let cols = self.columns(c0, c1);
+        let r1 = self
+            .row(y[1] + m)
+            .min(self.top_in(cols.clone(), c1 - c0 + 1));
+        (self.row(y[0] - m)..=r1).any(|row| self.scan(row, cols.clone(), &mut f))
     }
 
     /// [`Grid::any_rect`] visiting every disc.
@@ -229,7 +234,7 @@ impl Grid {
         }
         let m = extra + self.r_max;
         for row in self.row(y0 - m)..=self.row(y1 + m).min(self.top_row) {
-            self.scan(row, 0, self.ncols - 1, &mut |e| {
+            self.scan(row, self.columns(0, self.ncols - 1), &mut |e| {
                 f(e);
                 false
             });
