@@ -27,6 +27,7 @@ pub mod cells;
 pub mod contacts;
 pub mod orientation;
 pub mod radial;
+mod reduce;
 pub mod solid_fraction;
 pub mod window;
 

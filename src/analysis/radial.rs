@@ -10,6 +10,7 @@
 //! annulus area. Discs are assumed not to overlap.
 
 use super::cells::CellList;
+use super::reduce;
 use crate::geometry::{Particle, PeriodicBox};
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -116,11 +117,11 @@ pub(crate) fn radial_solid_fraction(
     // area[k] = Σ over references of the solid area inside radius k·Δ, k = 0..=K, kept as
     // lens areas of discs cut by circle k plus, in `full`, whole discs entering at circle k
     // (prefix-summed at the end).
-    let (lens, full) = refs
-        .par_iter()
-        .fold(
-            || (vec![0.0; k_max + 1], vec![0.0; k_max + 1]),
-            |(mut lens, mut full), &i| {
+    let (lens, full) = reduce::ordered(
+        refs,
+        |chunk| {
+            let (mut lens, mut full) = (vec![0.0; k_max + 1], vec![0.0; k_max + 1]);
+            for &i in chunk {
                 let p = &particles[i as usize];
                 cells.for_each_within(bx.wrap(p.x), p.y, outer + r_max, |n| {
                     let dist = n.dist();
@@ -143,13 +144,11 @@ pub(crate) fn radial_solid_fraction(
                         *l += lens_area(k as f64 * bins.width, a, dist);
                     }
                 });
-                (lens, full)
-            },
-        )
-        .reduce(
-            || (vec![0.0; k_max + 1], vec![0.0; k_max + 1]),
-            |(l1, f1), (l2, f2)| (add_f64(l1, l2), add_f64(f1, f2)),
-        );
+            }
+            (lens, full)
+        },
+        |(l1, f1), (l2, f2)| (add_f64(l1, l2), add_f64(f1, f2)),
+    );
     let mut whole = 0.0;
     let area: Vec<f64> = lens
         .iter()

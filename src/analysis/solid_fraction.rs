@@ -5,8 +5,8 @@
 //! horizontal chords, a difference of two circular segments. Discs are assumed not to
 //! overlap (as in any deposited packing); overlapping parts would be counted twice.
 
+use super::reduce;
 use crate::geometry::Particle;
-use rayon::prelude::*;
 
 /// Area of the part of a disc of radius `r` centred at height `cy` lying below height `t`
 /// (0 below the disc, `π r²` above it).
@@ -27,12 +27,18 @@ pub fn disc_area_in_band(cy: f64, r: f64, y0: f64, y1: f64) -> f64 {
     (disc_area_below(cy, r, y1) - disc_area_below(cy, r, y0)).max(0.0)
 }
 
-/// Total solid area (length²) of all disc parts inside the band `[y0, y1]`, over one period.
+/// Total solid area (length²) of all disc parts inside the band `[y0, y1]`, over one period
+/// (bit for bit the same on any number of threads).
 pub fn solid_area_in_band(particles: &[Particle], y0: f64, y1: f64) -> f64 {
-    particles
-        .par_iter()
-        .map(|p| disc_area_in_band(p.y, 0.5 * p.diameter, y0, y1))
-        .sum()
+    reduce::ordered(
+        particles,
+        |c| {
+            c.iter()
+                .map(|p| disc_area_in_band(p.y, 0.5 * p.diameter, y0, y1))
+                .sum::<f64>()
+        },
+        |a, b| a + b,
+    )
 }
 
 /// Solid fraction of the band `[y0, y1]` (requires `y1 > y0`) in a box of width `width`:

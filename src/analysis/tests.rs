@@ -268,3 +268,36 @@ fn window_without_room_for_a_shell_gives_empty_curves() {
     assert!(d.rho_r.r.is_empty() && d.rho_r.rho.is_empty());
     assert!((d.coordination - 4.0).abs() < 1e-12);
 }
+
+/// The descriptors of one packing are bit for bit the same on pools of 1, 2 and 3 threads
+/// (floating-point sums are reduced in a fixed order, see `reduce`).
+#[test]
+fn descriptors_do_not_depend_on_the_thread_pool() {
+    use crate::deposit::{Deposition, PackSpec, Protocol};
+    use crate::psd::PsdParams;
+    let spec = PackSpec {
+        psd: PsdParams {
+            span: 0.5,
+            n_min: 6000,
+            ..PsdParams::default()
+        },
+        protocol: Protocol::Random,
+        width: 30.0,
+        seed: 4,
+    };
+    let discs: Vec<Particle> = Deposition::new(&spec)
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    let on = |n: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| describe(&discs, spec.width, &DescribeParams::default()).unwrap())
+    };
+    let one = serde_json::to_string(&on(1)).unwrap();
+    for n in [2, 3] {
+        assert!(serde_json::to_string(&on(n)).unwrap() == one, "{n} threads");
+    }
+}
