@@ -233,8 +233,9 @@ impl Grid {
             return;
         }
         let m = extra + self.r_max;
+        let cols = self.columns(0, self.ncols - 1);
         for row in self.row(y0 - m)..=self.row(y1 + m).min(self.top_row) {
-            self.scan(row, self.columns(0, self.ncols - 1), &mut |e| {
+            self.scan(row, cols.clone(), &mut |e| {
                 f(e);
                 false
             });

@@ -185,6 +185,21 @@ struct Pair {
     excluded: Excluded,
 }
 
+/// A kept enumeration of the whole floor ([`Potential::floor_open`]). Every floor point free
+/// and reachable now or later for a disc as large or larger lies in one of its stretches (free
+/// reachable floor only shrinks with the radius and with time), so an enumeration for such a
+/// disc looks only there.
+#[derive(Debug)]
+struct FloorOpen {
+    /// The disc radius it was made for.
+    r: f64,
+    /// Number of free reachable floor stretches it found.
+    stretches: usize,
+    /// Those stretches widened by a margin far above rounding and merged
+    /// ([`floor::windows`]); `None` when they leave none of the floor out.
+    windows: Option<Vec<(f64, f64)>>,
+}
+
 /// [`Potential::links`] of a disc out of the front.
 const NOT_FRONT: u32 = u32::MAX;
 
@@ -437,12 +452,8 @@ pub struct Potential {
     /// How many of `dead_floor`'s stretches cross the periodic edge (end beyond L).
     dead_floor_wrapping: usize,
     floor_reach: FloorReach,
-    /// The radius of the last enumeration of the whole floor and the free reachable floor
-    /// stretches it found (as [`floor::circle_gaps`] gives them), or `None` before the first.
-    /// Every floor point free and reachable now or later for a disc as large or larger lies in
-    /// one of them (free reachable floor only shrinks with the radius and with time), so an
-    /// enumeration for such a disc looks only there.
-    floor_open: Option<(f64, Vec<(f64, f64)>)>,
+    /// The last enumeration of the whole floor kept, or `None` before the first.
+    floor_open: Option<FloorOpen>,
     /// Most stretches of [`Potential::floor_open`] that an enumeration looks within, rather
     /// than at the whole floor ([`FLOOR_OPEN_PER_COLUMN`] per `2 r_max` of box width).
     floor_open_max: usize,
@@ -645,21 +656,26 @@ impl Potential {
     }
 
     /// Free reachable floor stretches `(from, to)` at radius `r`, canonical pieces: found within
-    /// those of the last enumeration of the whole floor kept ([`Potential::floor_open`]) when
-    /// that was for a radius no larger than `r` and found few enough of them
+    /// the windows of the last enumeration of the whole floor kept ([`Potential::floor_open`])
+    /// when that was for a radius no larger than `r` and found few enough stretches
     /// ([`Potential::floor_open_max`]), and on the whole floor otherwise. A whole-floor
     /// enumeration is kept when it finds few enough, or when none is kept yet.
     fn floor_pieces(&mut self, r: f64) -> Vec<(f64, f64)> {
         let gaps = match self.floor_open.take() {
-            Some((r_open, open)) if r_open <= r && open.len() <= self.floor_open_max => {
-                let gaps = self.reachable_gaps(r, Some(&open));
-                self.floor_open = Some((r_open, open));
+            Some(open) if open.r <= r && open.stretches <= self.floor_open_max => {
+                let gaps = self.reachable_gaps(r, open.windows.as_deref());
+                self.floor_open = Some(open);
                 gaps
             }
             last => {
                 let gaps = self.reachable_gaps(r, None);
                 if gaps.len() <= self.floor_open_max || last.is_none() {
-                    self.floor_open = Some((r, gaps.clone()));
+                    let margin = 1e-9 * (self.width + self.r_max);
+                    self.floor_open = Some(FloorOpen {
+                        r,
+                        stretches: gaps.len(),
+                        windows: floor::windows(&gaps, margin, self.width),
+                    });
                 } else {
                     self.floor_open = last;
                 }
@@ -670,13 +686,10 @@ impl Potential {
     }
 
     /// Free reachable floor stretches `(from, to)` at radius `r`, as [`floor::circle_gaps`]
-    /// gives them: all of them, or (`within`) those lying in the stretches `within` (sorted
-    /// by start, as `circle_gaps` gives them), widened by a margin far above rounding.
-    fn reachable_gaps(&mut self, r: f64, within: Option<&[(f64, f64)]>) -> Vec<(f64, f64)> {
-        let margin = 1e-9 * (self.width + self.r_max);
-        let windows = within.and_then(|s| floor::windows(s, margin, self.width));
+    /// gives them: all of them, or those lying wholly in one of `windows` ([`floor::windows`]).
+    fn reachable_gaps(&mut self, r: f64, windows: Option<&[(f64, f64)]>) -> Vec<(f64, f64)> {
         let mut covered = std::mem::take(&mut self.scratch.covered);
-        self.floor_covered(r, windows.as_deref(), &mut covered);
+        self.floor_covered(r, windows, &mut covered);
         let walker = self.walker(r);
         let mut visited = Vec::new();
         let mut dead = Vec::new();
@@ -692,10 +705,7 @@ impl Potential {
                 }
                 // Outside the windows the discs were not all listed: such a gap need not be
                 // free, and no free reachable floor lies there.
-                if windows
-                    .as_ref()
-                    .is_some_and(|w| !floor::in_windows(w, (a, b), self.width))
-                {
+                if windows.is_some_and(|w| !floor::in_windows(w, (a, b), self.width)) {
                     return false;
                 }
                 if self.front.is_empty() {
