@@ -5,9 +5,9 @@
 //!
 //! The rule (SPEC §3 "Random", with the engine's documented choices): drop at `x ~ U[0, L)`;
 //! fall to the highest cap (exact ties: the higher centre, then the left one); roll downhill on
-//! the side landed on (exact tie: side drawn) to the first entry into another disc (entries
-//! within 1e-9 rad behind the start count as at once; exact ties: the smaller id; a disc before
-//! the floor) or the floor; off the equator fall again; on a contact rest on the first stable
+//! the side landed on (exact tie: side drawn) to the first entry into another disc (travel
+//! measured in diamond angles; entries within 1e-9 of that behind the start count as at once;
+//! exact ties: the smaller id; a disc before the floor) or the floor; off the equator fall again; on a contact rest on the first stable
 //! pair of the touching discs, else pivot on the one whose contact is nearest below the centre,
 //! or stay wedged when that roll is blocked at once.
 
@@ -18,9 +18,7 @@ use polypack::deposit::{Deposition, Protocol};
 use polypack::geometry::{Disc, Particle, PeriodicBox, Support};
 use polypack::psd::Spacing;
 use polypack::rng::{self, PackRng};
-use std::f64::consts::{PI, TAU};
-
-const ANGLE_EPS: f64 = 1e-9;
+const SAME_CONTACT: f64 = 1e-9;
 const MAX_STEPS: usize = 10_000;
 
 /// A placed disc as seen from the current frame: id and image.
@@ -36,7 +34,7 @@ fn same(a: &Img, b: &Img) -> bool {
 
 enum Motion {
     Fall(f64, f64, Option<Img>),
-    Roll(Img, f64, Turn),
+    Roll(Img, [f64; 2], Turn),
 }
 
 type Rest = ([f64; 2], [Option<Support>; 2]);
@@ -92,47 +90,51 @@ impl Reference {
     fn roll(
         &self,
         on: Img,
-        theta: f64,
+        from: [f64; 2],
         turn: Turn,
         r: f64,
         rng: &mut PackRng,
     ) -> Result<Motion, Rest> {
         let c = [on.d.x, on.d.y];
         let big = on.d.r + r;
-        let equator = if turn == Turn::Clockwise { 0.0 } else { PI };
-        let mut best = circle::sweep(theta, equator, turn);
+        let ahead = if turn == Turn::Clockwise { -1.0 } else { 1.0 };
+        let start = [(from[0] - c[0]) / big, (from[1] - c[1]) / big];
+        let t0 = circle::diamond(start);
+        let equator = [-ahead, 0.0];
+        let mut best = circle::diamond_sweep(t0, equator, turn);
+        let mut best_dir = equator;
         let mut hit: Option<Option<Img>> = None;
         for e in self.images() {
             if same(&e, &on) {
                 continue;
             }
-            let Some(a) = circle::entry_angle(c, big, [e.d.x, e.d.y], e.d.r + r, turn) else {
+            let Some(w) = circle::entry_direction(c, big, [e.d.x, e.d.y], e.d.r + r, turn) else {
                 continue;
             };
-            let d = circle::sweep(theta, a, turn);
-            let d = if d > TAU - ANGLE_EPS { 0.0 } else { d };
+            let d = circle::diamond_sweep(t0, w, turn);
+            let (d, w) = if d > 4.0 - SAME_CONTACT {
+                (0.0, start)
+            } else {
+                (d, w)
+            };
             let wins = match hit {
                 Some(Some(h)) => d < best || (d == best && e.id < h.id),
                 _ => d <= best,
             };
             if wins {
-                best = d;
+                (best, best_dir) = (d, w);
                 hit = Some(Some(e));
             }
         }
-        if let Some(a) = circle::floor_entry_angle(c, big, r, turn) {
-            let d = circle::sweep(theta, a, turn);
-            if d < best {
-                best = d;
+        let s = (r - c[1]) / big;
+        if s > 0.0 && s < 1.0 {
+            let f = [-ahead * ((1.0 - s) * (1.0 + s)).sqrt(), s];
+            if circle::diamond_sweep(t0, f, turn) < best {
+                best_dir = f;
                 hit = Some(None);
             }
         }
-        let angle = if turn == Turn::Clockwise {
-            theta - best
-        } else {
-            theta + best
-        };
-        let q = circle::at(c, big, angle);
+        let q = [c[0] + big * best_dir[0], c[1] + big * best_dir[1]];
         match hit {
             None => Ok(Motion::Fall(q[0], q[1], Some(on))),
             Some(None) => Err((
@@ -181,18 +183,20 @@ impl Reference {
         };
         let turn = Self::side(q[0], pivot.d.x, rng);
         let (pc, pbig) = ([pivot.d.x, pivot.d.y], pivot.d.r + r);
-        let theta = (q[1] - pc[1]).atan2(q[0] - pc[0]);
+        let t0 = circle::diamond([(q[0] - pc[0]) / pbig, (q[1] - pc[1]) / pbig]);
         let blocker = touching.iter().find(|o| {
             !same(o, &pivot)
-                && circle::entry_angle(pc, pbig, [o.d.x, o.d.y], o.d.r + r, turn).is_some_and(|a| {
-                    let d = circle::sweep(theta, a, turn);
-                    !(ANGLE_EPS..=TAU - ANGLE_EPS).contains(&d)
-                })
+                && circle::entry_direction(pc, pbig, [o.d.x, o.d.y], o.d.r + r, turn).is_some_and(
+                    |w| {
+                        let d = circle::diamond_sweep(t0, w, turn);
+                        !(SAME_CONTACT..=4.0 - SAME_CONTACT).contains(&d)
+                    },
+                )
         });
         if let Some(o) = blocker {
             return Err((q, [support(&pivot), support(o)]));
         }
-        Ok(Motion::Roll(pivot, theta, turn))
+        Ok(Motion::Roll(pivot, q, turn))
     }
 
     fn place(&mut self, r: f64, rng: &mut PackRng) -> (Disc, [Option<Support>; 2]) {
@@ -203,11 +207,11 @@ impl Reference {
                 Motion::Fall(x, from_y, skip) => match self.fall(x, from_y, skip, r) {
                     Some((e, y)) if y > r => {
                         let turn = Self::side(x, e.d.x, rng);
-                        Ok(Motion::Roll(e, (y - e.d.y).atan2(x - e.d.x), turn))
+                        Ok(Motion::Roll(e, [x, y], turn))
                     }
                     _ => Err(([x, r], [Some(Support::Floor), None])),
                 },
-                Motion::Roll(on, theta, turn) => self.roll(on, theta, turn, r, rng),
+                Motion::Roll(on, from, turn) => self.roll(on, from, turn, r, rng),
             };
             match next {
                 Ok(m) => motion = m,
@@ -217,11 +221,8 @@ impl Reference {
                 }
             }
         }
-        let (p, supports) = done.unwrap_or_else(|| match motion {
-            Motion::Roll(on, theta, _) => (
-                circle::at([on.d.x, on.d.y], on.d.r + r, theta),
-                [Some(Support::Disc(on.id)), None],
-            ),
+        let (p, supports) = done.unwrap_or(match motion {
+            Motion::Roll(on, from, _) => (from, [Some(Support::Disc(on.id)), None]),
             Motion::Fall(x, ..) => ([x, r], [Some(Support::Floor), None]),
         });
         let disc = Disc {

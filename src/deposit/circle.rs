@@ -191,6 +191,39 @@ pub fn sweep(from: f64, to: f64, turn: Turn) -> f64 {
     crate::geometry::rem_period(d, TAU)
 }
 
+/// Diamond angle of the direction `v` (any length but zero): a trigonometry-free stand-in for
+/// its polar angle, in `[0, 4)` (0 along +x, 1 along +y, …), increasing counter-clockwise with
+/// it; its rate is 1/2 to 1 per radian.
+pub fn diamond(v: [f64; 2]) -> f64 {
+    let [x, y] = v;
+    if y >= 0.0 {
+        if x >= 0.0 {
+            y / (x + y)
+        } else {
+            1.0 - x / (y - x)
+        }
+    } else if x < 0.0 {
+        2.0 - y / (-x - y)
+    } else {
+        3.0 + x / (x - y)
+    }
+}
+
+/// How far travel in direction `turn` from the direction of diamond angle `from` goes to reach
+/// the direction `to`, as a diamond angle in `[0, 4)`: increasing with the sweep in radians
+/// (a full turn is 4).
+pub fn diamond_sweep(from: f64, to: [f64; 2], turn: Turn) -> f64 {
+    let d = match turn {
+        Turn::Clockwise => from - diamond(to),
+        Turn::CounterClockwise => diamond(to) - from,
+    };
+    if d < 0.0 {
+        d + 4.0
+    } else {
+        d
+    }
+}
+
 /// The angle of the top of a circle.
 pub const TOP: f64 = FRAC_PI_2;
 

@@ -19,10 +19,12 @@ use super::grid::Entry;
 use super::potential::Placement;
 use crate::geometry::{Disc, PeriodicBox, Support};
 use crate::rng::{self, PackRng};
-use std::f64::consts::{FRAC_PI_4, PI, TAU};
+use circle::diamond;
+use std::f64::consts::FRAC_PI_8;
 
-/// Angles closer than this (radians) are the same contact.
-const ANGLE_EPS: f64 = 1e-9;
+/// Directions whose [`diamond`] angles are closer than this are the same contact (1 to 2 nano-
+/// radians apart).
+const SAME_CONTACT: f64 = 1e-9;
 
 /// Most fall/roll steps for one disc before it is left where it is.
 const MAX_STEPS: usize = 10_000;
@@ -33,16 +35,12 @@ const CELL_PER_RMS_DIAMETER: f64 = 1.0;
 /// Arc length, in cells, of each chunk of a roll searched at once.
 const CHUNK_CELLS: f64 = 2.0;
 
-/// Margin of the pseudo-angle screen of roll contacts (far above rounding, far below the
-/// angle between distinct contacts that matters).
-const PSEUDO_TOL: f64 = 1e-6;
-
-/// Longest arc, as a pseudo-angle of travel (see [`diamond`]), screened by its chord: well
+/// Longest arc, as a diamond angle of travel (see [`diamond`]), screened by its chord: well
 /// under a half turn, so the chord's normal stays long.
 const CHORD_MAX_PSEUDO: f64 = 1.5;
 
 /// Slack of the chord screen in radii of the rolled-on circle (times the normal's length): far
-/// above rounding and above the [`ANGLE_EPS`] of entries just behind the start.
+/// above rounding and above the [`SAME_CONTACT`] of entries just behind the start.
 const CHORD_TOL: f64 = 1e-7;
 
 /// Where a disc comes to rest: its centre and supports.
@@ -76,28 +74,10 @@ enum Motion {
     },
     Roll {
         on: Entry,
-        /// Centre of the rolling disc, at angle `theta` on `on`'s dilated circle.
+        /// Centre of the rolling disc, on `on`'s dilated circle.
         from: [f64; 2],
-        theta: f64,
         turn: Turn,
     },
-}
-
-/// Diamond angle of the direction `v`: a trigonometry-free stand-in for its polar angle in
-/// `[0, 4)` (0 along +x, 1 along +y, …), increasing counter-clockwise.
-fn diamond(v: [f64; 2]) -> f64 {
-    let [x, y] = v;
-    if y >= 0.0 {
-        if x >= 0.0 {
-            y / (x + y)
-        } else {
-            1.0 - x / (y - x)
-        }
-    } else if x < 0.0 {
-        2.0 - y / (-x - y)
-    } else {
-        3.0 + x / (x - y)
-    }
 }
 
 /// Chord screen of the arc of the circle `(0, big)` from direction `a` to direction `b` (unit
@@ -223,11 +203,9 @@ impl RandomFall {
                 Motion::Fall { x, from_y, skip } => match self.fall(x, from_y, skip, r) {
                     Some((e, y)) if y > r => {
                         let turn = Self::side(x, e.disc.x, rng);
-                        let theta = (y - e.disc.y).atan2(x - e.disc.x);
                         motion = Motion::Roll {
                             on: e,
                             from: [x, y],
-                            theta,
                             turn,
                         };
                     }
@@ -236,12 +214,7 @@ impl RandomFall {
                         break;
                     }
                 },
-                Motion::Roll {
-                    on,
-                    from,
-                    theta,
-                    turn,
-                } => match self.roll(on, from, theta, turn, r, rng) {
+                Motion::Roll { on, from, turn } => match self.roll(on, from, turn, r, rng) {
                     Ok(m) => motion = m,
                     Err(rest) => {
                         done = Some(rest);
@@ -253,10 +226,7 @@ impl RandomFall {
         let (p, supports) = done.unwrap_or_else(|| {
             self.wedged += 1;
             match motion {
-                Motion::Roll { on, theta, .. } => (
-                    circle::at([on.disc.x, on.disc.y], on.disc.r + r, theta),
-                    [Some(Support::Disc(on.id)), None],
-                ),
+                Motion::Roll { on, from, .. } => (from, [Some(Support::Disc(on.id)), None]),
                 Motion::Fall { x, .. } => ([x, r], [Some(Support::Floor), None]),
             }
         });
@@ -269,75 +239,61 @@ impl RandomFall {
         Placement { disc, supports }
     }
 
-    /// One roll on `on` from `from`, at angle `theta`: the next motion, or the resting
-    /// position. The first contact along the way wins (exact ties: smallest id; a disc before
-    /// the floor).
+    /// One roll on `on` from `from` (a point of its dilated circle above its equator): the next
+    /// motion, or the resting position. The first contact along the way wins (exact ties:
+    /// smallest id; a disc before the floor). Travel is measured in [`diamond`] angles from the
+    /// start, without trigonometric calls.
     fn roll(
         &mut self,
         on: Entry,
         from: [f64; 2],
-        theta: f64,
         turn: Turn,
         r: f64,
         rng: &mut PackRng,
     ) -> Result<Motion, Rest> {
         let c = [on.disc.x, on.disc.y];
         let big = on.disc.r + r;
-        let (equator, ahead) = match turn {
-            Turn::Clockwise => (0.0, -1.0),
-            Turn::CounterClockwise => (PI, 1.0),
+        let ahead = match turn {
+            Turn::Clockwise => -1.0,
+            Turn::CounterClockwise => 1.0,
         };
-        let eq = circle::sweep(theta, equator, turn);
-        let floor =
-            circle::floor_entry_angle(c, big, r, turn).map(|a| circle::sweep(theta, a, turn));
-        // Nothing entered beyond the floor contact can come first.
-        let reach = floor.map_or(eq, |f| f.min(eq));
-        // Directions from `c` (unit vectors, up to rounding) of the start and the end of reach.
+        let at = |w: [f64; 2]| [c[0] + big * w[0], c[1] + big * w[1]];
+        // Directions from `c` (unit vectors, up to rounding): the start, and the end of reach,
+        // which is where the disc meets the floor when it does so above the equator, else the
+        // equator on the side of travel.
         let start = [(from[0] - c[0]) / big, (from[1] - c[1]) / big];
-        let end = match floor {
-            Some(f) if f < eq => {
-                let s = (r - c[1]) / big;
-                [-ahead * ((1.0 - s) * (1.0 + s)).sqrt(), s]
-            }
-            _ => [-ahead, 0.0],
-        };
+        let s = (r - c[1]) / big;
+        let floor = (s > 0.0 && s < 1.0).then(|| [-ahead * ((1.0 - s) * (1.0 + s)).sqrt(), s]);
+        let end = floor.unwrap_or([-ahead, 0.0]);
+        let t0 = diamond(start);
+        let travel = |u: [f64; 2]| circle::diamond_sweep(t0, u, turn);
+        let reach = travel(end);
         let m = r + self.margin;
-        let mut best = eq;
-        let mut hit: Option<Option<Entry>> = None;
-        // Pseudo-angle of travel from the start (monotone in the sweep, in [0, 4)) and its
-        // bound: the end of reach, then the best contact found.
-        let t_ps = diamond(start);
-        let pseudo = |u: [f64; 2]| {
-            let p = ahead * (diamond(u) - t_ps);
-            if p < 0.0 {
-                p + 4.0
-            } else {
-                p
-            }
-        };
-        let mut bound = if reach < PI { pseudo(end) } else { 4.0 };
+        // The first contact found so far: its travel from the start (the end of reach while
+        // there is none: nothing entered beyond it can come first), its direction, its disc.
+        let (mut best, mut best_dir) = (reach, end);
+        let mut hit: Option<Entry> = None;
         // Cheaper screen first: a disc wholly on the near side of the chord from the start to
-        // the bound cannot be entered before the bound.
+        // the best cannot be entered before the best.
         let chord_to =
-            |b: [f64; 2], bound: f64| (bound <= CHORD_MAX_PSEUDO).then(|| chord(big, start, b));
-        let mut plane = chord_to(end, bound);
+            |b: [f64; 2], best: f64| (best <= CHORD_MAX_PSEUDO).then(|| chord(big, start, b));
+        let mut plane = chord_to(end, best);
         // Search the arc chunk by chunk in travel order, each chunk's band of reach `r`: a disc
         // entered within a chunk touches the rolling disc there, so once the best contact lies
-        // in the chunks searched, no later chunk can beat it.
-        let step = (CHUNK_CELLS * self.grid.cell_width() / big).min(FRAC_PI_4);
-        let rot = if reach > step {
-            let (sin, cos) = step.sin_cos();
-            [cos, ahead * sin]
-        } else {
-            [1.0, 0.0]
-        };
-        let (mut s0, mut u) = (0.0, start);
+        // in the chunks searched, no later chunk can beat it. A chunk turns by about
+        // `CHUNK_CELLS` cells of arc (at most π/4): the rotation whose half-angle has tangent
+        // `t`, in rational form.
+        let t = (0.5 * CHUNK_CELLS * self.grid.cell_width() / big).min(FRAC_PI_8);
+        let rot = [
+            (1.0 - t * t) / (1.0 + t * t),
+            ahead * 2.0 * t / (1.0 + t * t),
+        ];
+        let mut u = start;
         loop {
-            let s1 = (s0 + step).min(reach);
-            let v = if s1 == reach {
-                end
-            } else {
-                [u[0] * rot[0] - u[1] * rot[1], u[0] * rot[1] + u[1] * rot[0]]
+            let v = [u[0] * rot[0] - u[1] * rot[1], u[0] * rot[1] + u[1] * rot[0]];
+            let (v, s1) = match travel(v) {
+                p if p < reach => (v, p),
+                _ => (end, reach),
             };
             let b = chunk_box(c, big, u, v);
             let seen = &mut self.seen;
@@ -354,61 +310,37 @@ impl RandomFall {
                             return;
                         }
                     }
-                    // Cheap screen: an entry clearly beyond the best so far cannot win.
                     let Some(w) = circle::entry_direction(c, big, o, big_o, turn) else {
                         return;
                     };
-                    let ps = pseudo(w);
-                    if ps > bound + PSEUDO_TOL && ps < 4.0 - PSEUDO_TOL {
-                        return;
-                    }
-                    if let Some(a) = circle::entry_angle(c, big, o, big_o, turn) {
-                        // An entry just behind the start is one the disc already touches (exact
-                        // contacts of equal discs land on such ties): it blocks the roll at once.
-                        let d = circle::sweep(theta, a, turn);
-                        let d = if d > TAU - ANGLE_EPS { 0.0 } else { d };
-                        let wins = match hit {
-                            Some(Some(h)) => d < best || (d == best && e.id < h.id),
-                            _ => d <= best,
-                        };
-                        if wins {
-                            best = d;
-                            (bound, plane) = if d == 0.0 {
-                                (0.0, chord_to(start, 0.0))
-                            } else {
-                                (ps, chord_to(w, ps))
-                            };
-                            hit = Some(Some(e));
-                        }
+                    // An entry just behind the start is one the disc already touches (exact
+                    // contacts of equal discs land on such ties): it blocks the roll at once.
+                    let (ps, w) = match travel(w) {
+                        p if p > 4.0 - SAME_CONTACT => (0.0, start),
+                        p => (p, w),
+                    };
+                    if ps < best || (ps == best && hit.is_none_or(|h| e.id < h.id)) {
+                        (best, best_dir, hit) = (ps, w, Some(e));
+                        plane = chord_to(w, ps);
                     }
                 });
             if s1 >= reach || (hit.is_some() && best <= s1) {
                 break;
             }
-            (s0, u) = (s1, v);
+            u = v;
         }
-        if let Some(f) = floor {
-            if f < best {
-                best = f;
-                hit = Some(None);
+        let on_id = Some(Support::Disc(on.id));
+        match (hit, floor) {
+            (Some(k), _) => self.settle(at(best_dir), on, k, r, rng),
+            (None, Some(f)) => Err(([at(f)[0], r], [on_id, Some(Support::Floor)])),
+            (None, None) => {
+                let q = at(end);
+                Ok(Motion::Fall {
+                    x: q[0],
+                    from_y: q[1],
+                    skip: Some(on),
+                })
             }
-        }
-        let angle = match turn {
-            Turn::Clockwise => theta - best,
-            Turn::CounterClockwise => theta + best,
-        };
-        let q = circle::at(c, big, angle);
-        match hit {
-            None => Ok(Motion::Fall {
-                x: q[0],
-                from_y: q[1],
-                skip: Some(on),
-            }),
-            Some(None) => Err((
-                [q[0], r],
-                [Some(Support::Disc(on.id)), Some(Support::Floor)],
-            )),
-            Some(Some(k)) => self.settle(q, on, k, r, rng),
         }
     }
 
@@ -476,20 +408,14 @@ impl RandomFall {
         let turn = Self::side(q[0], pivot.disc.x, rng);
         let pc = [pivot.disc.x, pivot.disc.y];
         let pbig = pivot.disc.r + r;
-        let theta = (q[1] - pc[1]).atan2(q[0] - pc[0]);
-        // Cheap screen: an entry whose pseudo-angle is clearly away from the start's is no
-        // blocker.
-        let t_ps = diamond([(q[0] - pc[0]) / pbig, (q[1] - pc[1]) / pbig]);
+        // The pivot's roll is blocked at once by a disc it enters at the start.
+        let t0 = diamond([(q[0] - pc[0]) / pbig, (q[1] - pc[1]) / pbig]);
         let blocker = touching.iter().map(|t| &t.0).find(|o| {
             let (oc, big_o) = ([o.disc.x, o.disc.y], o.disc.r + r);
             !o.same_image(&pivot)
                 && circle::entry_direction(pc, pbig, oc, big_o, turn).is_some_and(|w| {
-                    let p = (diamond(w) - t_ps).abs();
-                    p <= PSEUDO_TOL || p >= 4.0 - PSEUDO_TOL
-                })
-                && circle::entry_angle(pc, pbig, oc, big_o, turn).is_some_and(|a| {
-                    let d = circle::sweep(theta, a, turn);
-                    !(ANGLE_EPS..=TAU - ANGLE_EPS).contains(&d)
+                    let p = circle::diamond_sweep(t0, w, turn);
+                    !(SAME_CONTACT..=4.0 - SAME_CONTACT).contains(&p)
                 })
         });
         if let Some(o) = blocker {
@@ -499,7 +425,6 @@ impl RandomFall {
         Ok(Motion::Roll {
             on: pivot,
             from: q,
-            theta,
             turn,
         })
     }
