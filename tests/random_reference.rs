@@ -101,7 +101,12 @@ impl Reference {
         let start = [(from[0] - c[0]) / big, (from[1] - c[1]) / big];
         let t0 = circle::diamond(start);
         let equator = [-ahead, 0.0];
-        let mut best = circle::diamond_sweep(t0, equator, turn);
+        // Travel to a point a rounding error behind the start is none.
+        let travel = |w: [f64; 2]| match circle::diamond_sweep(t0, w, turn) {
+            d if d > 4.0 - SAME_CONTACT => 0.0,
+            d => d,
+        };
+        let mut best = travel(equator);
         let mut best_dir = equator;
         let mut hit: Option<Option<Img>> = None;
         for e in self.images() {
@@ -129,7 +134,7 @@ impl Reference {
         let s = (r - c[1]) / big;
         if s > 0.0 && s < 1.0 {
             let f = [-ahead * ((1.0 - s) * (1.0 + s)).sqrt(), s];
-            if circle::diamond_sweep(t0, f, turn) < best {
+            if travel(f) < best {
                 best_dir = f;
                 hit = Some(None);
             }

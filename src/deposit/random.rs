@@ -267,7 +267,12 @@ impl RandomFall {
         let end = floor.unwrap_or([-ahead, 0.0]);
         let t0 = diamond(start);
         let travel = |u: [f64; 2]| circle::diamond_sweep(t0, u, turn);
-        let reach = travel(end);
+        // An end of reach a rounding error behind the start (the start a hair below the floor
+        // line or the equator) is reached at once.
+        let reach = match travel(end) {
+            p if p > 4.0 - SAME_CONTACT => 0.0,
+            p => p,
+        };
         let m = r + self.margin;
         // The first contact found so far: its travel from the start (the end of reach while
         // there is none: nothing entered beyond it can come first), its direction, its disc.
@@ -434,5 +439,44 @@ impl RandomFall {
             from: q,
             turn,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A roll that starts a rounding error below the equator of the disc it rolls on (the end
+    /// of its reach just behind the start) leaves it at once, instead of going round the disc
+    /// into the one on top of it.
+    #[test]
+    fn a_start_just_below_the_equator_falls_at_once() {
+        let (r, low, top) = (
+            0.5,
+            Disc {
+                x: 5.0,
+                y: 0.5,
+                r: 0.5,
+            },
+            Disc {
+                x: 5.0,
+                y: 1.5,
+                r: 0.5,
+            },
+        );
+        let mut fall = RandomFall::new(10.0, &[1.0, 1.0, 1.0]);
+        fall.grid.insert(low);
+        fall.grid.insert(top);
+        let on = Entry { id: 0, disc: low };
+        let mut rng = rng::from_seed(1);
+        let from = [low.x + (low.r + r), low.y - 1e-13];
+        match fall.roll(on, from, Turn::Clockwise, r, &mut rng) {
+            Ok(Motion::Fall { x, from_y, skip }) => {
+                assert_eq!((x, from_y), (6.0, 0.5));
+                assert!(skip.is_some_and(|s| s.id == 0));
+            }
+            Ok(Motion::Roll { on, .. }) => panic!("rolls on to disc {}", on.id),
+            Err((p, supports)) => panic!("rests at {p:?} on {supports:?}"),
+        }
     }
 }
