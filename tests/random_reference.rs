@@ -1,7 +1,7 @@
 //! Differential test of the random protocol: the engine (cover grid, arc searched chunk by
-//! chunk, pseudo-angle screen) against a brute-force reference of the same rule that scans
-//! every image of every placed disc at every step. Same seed, same diameters: the positions and
-//! supports must agree bit for bit.
+//! chunk, chord and bounding-square screens) against a brute-force reference of the same rule
+//! that scans every image of every placed disc at every step. Same seed, same diameters: the
+//! positions and supports must agree bit for bit.
 //!
 //! The rule (SPEC §3 "Random", with the engine's documented choices): drop at `x ~ U[0, L)`;
 //! fall to the highest cap (exact ties: the higher centre, then the left one); roll downhill on

@@ -10,8 +10,9 @@
 //! Search: discs live in a [`CoverGrid`]; a fall scans the strip under the disc from the local
 //! top down, a roll searches its arc chunk by chunk in travel order and stops at the first
 //! chunk holding the best contact, whose listing also gives every disc touching the
-//! rolling disc where it stops. Exact ties: a fall takes the higher centre, then the left
-//! one; a roll the smaller id, a disc before the floor.
+//! rolling disc where it stops. Travel along a roll is measured in diamond angles
+//! ([`circle::diamond`]), so the protocol calls no trigonometric function. Exact ties: a fall
+//! takes the higher centre, then the left one; a roll the smaller id, a disc before the floor.
 
 use super::circle::{self, Turn};
 use super::cover::CoverGrid;
