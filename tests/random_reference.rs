@@ -6,10 +6,11 @@
 //! The rule (SPEC §3 "Random", with the engine's documented choices): drop at `x ~ U[0, L)`;
 //! fall to the highest cap (exact ties: the higher centre, then the left one); roll downhill on
 //! the side landed on (exact tie: side drawn) to the first entry into another disc (travel
-//! measured in diamond angles; entries within 1e-9 of that behind the start count as at once;
-//! exact ties: the smaller id; a disc before the floor) or the floor; off the equator fall again; on a contact rest on the first stable
-//! pair of the touching discs, else pivot on the one whose contact is nearest below the centre,
-//! or stay wedged when that roll is blocked at once.
+//! measured in diamond angles; an entry, the equator or the floor line within 1e-9 of that
+//! behind the start counts as met at once; exact ties: the smaller id; a disc before the floor)
+//! or the floor; off the equator fall again; on a contact rest on the first stable pair of the
+//! touching discs, else pivot on the one whose contact is nearest below the centre, or stay
+//! wedged when that roll is blocked at once.
 
 mod sample;
 
@@ -132,7 +133,7 @@ impl Reference {
             }
         }
         let s = (r - c[1]) / big;
-        if s > 0.0 && s < 1.0 {
+        if s > -1.0 && s < 1.0 {
             let f = [-ahead * ((1.0 - s) * (1.0 + s)).sqrt(), s];
             if travel(f) < best {
                 best_dir = f;

@@ -192,8 +192,8 @@ pub fn sweep(from: f64, to: f64, turn: Turn) -> f64 {
 }
 
 /// Diamond angle of the direction `v` (any length but zero): a trigonometry-free stand-in for
-/// its polar angle, in `[0, 4)` (0 along +x, 1 along +y, …), increasing counter-clockwise with
-/// it; its rate is 1/2 to 1 per radian.
+/// its polar angle, in `[0, 4]` (0 along +x, 1 along +y, …; 4 only by rounding, just below
+/// +x), increasing counter-clockwise with it; its rate is 1/2 to 1 per radian.
 pub fn diamond(v: [f64; 2]) -> f64 {
     let [x, y] = v;
     if y >= 0.0 {
@@ -210,8 +210,8 @@ pub fn diamond(v: [f64; 2]) -> f64 {
 }
 
 /// How far travel in direction `turn` from the direction of diamond angle `from` goes to reach
-/// the direction `to`, as a diamond angle in `[0, 4)`: increasing with the sweep in radians
-/// (a full turn is 4).
+/// the direction `to`, as a diamond angle in `[0, 4]` (4 only by rounding): increasing with
+/// the sweep in radians (a full turn is 4).
 pub fn diamond_sweep(from: f64, to: [f64; 2], turn: Turn) -> f64 {
     let d = match turn {
         Turn::Clockwise => from - diamond(to),
@@ -235,6 +235,7 @@ pub fn at(c: [f64; 2], big: f64, theta: f64) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     fn disc(x: f64, y: f64, r: f64) -> Disc {
         Disc { x, y, r }
@@ -282,6 +283,51 @@ mod tests {
         let f = floor_entry_angle([0.0, 0.5], 1.0, 0.0, Turn::Clockwise).unwrap();
         assert!((f + PI / 6.0).abs() < 1e-15);
         assert!((sweep(TOP, f, Turn::Clockwise) - (PI / 2.0 + PI / 6.0)).abs() < 1e-15);
+    }
+
+    proptest! {
+        /// Diamond angles order directions as their polar angles do, at any length.
+        #[test]
+        fn diamond_is_monotone_in_the_angle(a in 0.0f64..TAU, b in 0.0f64..TAU, len in 1e-3f64..1e3) {
+            let at = |t: f64| diamond([len * t.cos(), len * t.sin()]);
+            let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+            prop_assert!((0.0..=4.0).contains(&at(lo)));
+            if hi - lo > 1e-12 {
+                prop_assert!(at(lo) < at(hi), "{lo} {hi}: {} {}", at(lo), at(hi));
+            }
+        }
+
+        /// Seen from any start, either way round, diamond sweeps order targets as sweeps in
+        /// radians do.
+        #[test]
+        fn diamond_sweep_orders_as_the_sweep(
+            th in 0.0f64..TAU, a in 0.0f64..TAU, b in 0.0f64..TAU, cw in any::<bool>(),
+        ) {
+            let turn = if cw { Turn::Clockwise } else { Turn::CounterClockwise };
+            let from = diamond([th.cos(), th.sin()]);
+            let ds = |t: f64| diamond_sweep(from, [t.cos(), t.sin()], turn);
+            let (sa, sb) = (sweep(th, a, turn), sweep(th, b, turn));
+            if (sa - sb).abs() > 1e-9 && sa.min(sb) > 1e-9 && sa.max(sb) < TAU - 1e-9 {
+                prop_assert_eq!(sa < sb, ds(a) < ds(b));
+            }
+        }
+
+        /// The trigonometry-free entry direction is the direction of the entry angle (to 1e-7:
+        /// near tangency `acos` loses half the digits of its argument).
+        #[test]
+        fn entry_direction_is_the_entry_angle(
+            big in 0.1f64..2.0, ox in -3.0f64..3.0, oy in -3.0f64..3.0, big_o in 0.1f64..2.0,
+            cw in any::<bool>(),
+        ) {
+            let turn = if cw { Turn::Clockwise } else { Turn::CounterClockwise };
+            let (c, o) = ([0.3, -0.2], [0.3 + ox, -0.2 + oy]);
+            let a = entry_angle(c, big, o, big_o, turn);
+            let u = entry_direction(c, big, o, big_o, turn);
+            prop_assert_eq!(a.is_some(), u.is_some());
+            if let (Some(a), Some(u)) = (a, u) {
+                prop_assert!((u[0] - a.cos()).abs() < 1e-7 && (u[1] - a.sin()).abs() < 1e-7);
+            }
+        }
     }
 
     #[test]

@@ -59,9 +59,10 @@ pub struct RandomFall {
     touching: Vec<(Entry, Option<f64>)>,
     /// Scratch list of the contact points of `touching`.
     contacts: Vec<[f64; 2]>,
-    /// Every image the last chunk query of a roll reported. Its rectangle holds the chunk's arc
-    /// widened by the rolling disc's radius plus `margin`, so these are a superset of the discs
-    /// touching the rolling disc anywhere on that arc, hence at the contact the roll ends on.
+    /// The images the last chunk query of a roll reported whose bounding squares meet its
+    /// rectangle. That rectangle holds the chunk's arc widened by the rolling disc's radius
+    /// plus `margin`, so these are a superset of the discs touching the rolling disc anywhere
+    /// on that arc, hence at the contact the roll ends on.
     seen: Vec<Entry>,
     wedged: u64,
 }
@@ -259,21 +260,27 @@ impl RandomFall {
             Turn::CounterClockwise => 1.0,
         };
         let at = |w: [f64; 2]| [c[0] + big * w[0], c[1] + big * w[1]];
-        // Directions from `c` (unit vectors, up to rounding): the start, and the end of reach,
-        // which is where the disc meets the floor when it does so above the equator, else the
-        // equator on the side of travel.
+        // Directions from `c` (unit vectors, up to rounding): the start, the equator on the side
+        // of travel, and the point where the disc would meet the floor line.
         let start = [(from[0] - c[0]) / big, (from[1] - c[1]) / big];
+        let equator = [-ahead, 0.0];
         let s = (r - c[1]) / big;
-        let floor = (s > 0.0 && s < 1.0).then(|| [-ahead * ((1.0 - s) * (1.0 + s)).sqrt(), s]);
-        let end = floor.unwrap_or([-ahead, 0.0]);
+        let floor = (s > -1.0 && s < 1.0).then(|| [-ahead * ((1.0 - s) * (1.0 + s)).sqrt(), s]);
         let t0 = diamond(start);
         let travel = |u: [f64; 2]| circle::diamond_sweep(t0, u, turn);
-        // An end of reach a rounding error behind the start (the start a hair below the floor
-        // line or the equator) is reached at once.
-        let reach = match travel(end) {
+        // Travel to an end of reach: one a rounding error behind the start (the start a hair
+        // below the floor line or the equator) is reached at once.
+        let to_end = |u: [f64; 2]| match travel(u) {
             p if p > 4.0 - SAME_CONTACT => 0.0,
             p => p,
         };
+        // The end of reach: the floor when the disc meets it before the equator, else the
+        // equator.
+        let to_equator = to_end(equator);
+        let floor = floor
+            .map(|f| (f, to_end(f)))
+            .filter(|&(_, t)| t < to_equator);
+        let (end, reach) = floor.unwrap_or((equator, to_equator));
         let m = r + self.margin;
         // The first contact found so far: its travel from the start (the end of reach while
         // there is none: nothing entered beyond it can come first), its direction, its disc.
@@ -294,11 +301,12 @@ impl RandomFall {
             (1.0 - t * t) / (1.0 + t * t),
             ahead * 2.0 * t / (1.0 + t * t),
         ];
-        let mut u = start;
+        let (mut u, mut s0) = (start, 0.0);
         loop {
             let v = [u[0] * rot[0] - u[1] * rot[1], u[0] * rot[1] + u[1] * rot[0]];
+            // A chunk end that went past a full turn (travel wrapped) is past the end too.
             let (v, s1) = match travel(v) {
-                p if p < reach => (v, p),
+                p if p < reach && p > s0 => (v, p),
                 _ => (end, reach),
             };
             let b = chunk_box(c, big, u, v);
@@ -340,12 +348,12 @@ impl RandomFall {
             if s1 >= reach || (hit.is_some() && best <= s1) {
                 break;
             }
-            u = v;
+            (u, s0) = (v, s1);
         }
         let on_id = Some(Support::Disc(on.id));
         match (hit, floor) {
             (Some(k), _) => self.settle(at(best_dir), on, k, r, rng),
-            (None, Some(f)) => Err(([at(f)[0], r], [on_id, Some(Support::Floor)])),
+            (None, Some((f, _))) => Err(([at(f)[0], r], [on_id, Some(Support::Floor)])),
             (None, None) => {
                 let q = at(end);
                 Ok(Motion::Fall {
@@ -478,6 +486,39 @@ mod tests {
             }
             Ok(Motion::Roll { on, .. }) => panic!("rolls on to disc {}", on.id),
             Err((p, supports)) => panic!("rests at {p:?} on {supports:?}"),
+        }
+    }
+
+    /// A roll that starts a rounding error past the point where it meets the floor line rests
+    /// on the floor there, instead of going round under the small disc it rolls on into the
+    /// disc on its left.
+    #[test]
+    fn a_start_just_below_the_floor_line_rests_at_once() {
+        let r = 0.5;
+        let small = Disc {
+            x: 5.0,
+            y: 0.1,
+            r: 0.1,
+        };
+        let left = Disc {
+            x: 4.5,
+            y: 0.3,
+            r: 0.3,
+        };
+        let mut fall = RandomFall::new(10.0, &[0.2, 0.6, 1.0]);
+        fall.grid.insert(small);
+        fall.grid.insert(left);
+        let on = Entry { id: 0, disc: small };
+        let big = small.r + r;
+        let s = (r - small.y) / big - 1e-13;
+        let from = [small.x + big * (1.0 - s * s).sqrt(), small.y + big * s];
+        match fall.roll(on, from, Turn::Clockwise, r, &mut rng::from_seed(1)) {
+            Err((p, supports)) => {
+                assert!((p[0] - from[0]).abs() < 1e-9 && p[1] == r, "{p:?}");
+                assert_eq!(supports, [Some(Support::Disc(0)), Some(Support::Floor)]);
+            }
+            Ok(Motion::Roll { on, .. }) => panic!("rolls on to disc {}", on.id),
+            Ok(Motion::Fall { x, from_y, .. }) => panic!("falls from ({x}, {from_y})"),
         }
     }
 }
