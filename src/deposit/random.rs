@@ -27,6 +27,12 @@ use std::f64::consts::FRAC_PI_8;
 /// radians apart).
 const SAME_CONTACT: f64 = 1e-9;
 
+/// Whether travel `p` (a [`circle::diamond_sweep`] from the start) falls a rounding error short
+/// of a full turn: the point lies just behind the start, so it is met at once.
+fn behind_start(p: f64) -> bool {
+    p > 4.0 - SAME_CONTACT
+}
+
 /// Most fall/roll steps for one disc before it is left where it is.
 const MAX_STEPS: usize = 10_000;
 
@@ -271,7 +277,7 @@ impl RandomFall {
         // Travel to an end of reach: one a rounding error behind the start (the start a hair
         // below the floor line or the equator) is reached at once.
         let to_end = |u: [f64; 2]| match travel(u) {
-            p if p > 4.0 - SAME_CONTACT => 0.0,
+            p if behind_start(p) => 0.0,
             p => p,
         };
         // The end of reach: the floor when the disc meets it before the equator, else the
@@ -337,7 +343,7 @@ impl RandomFall {
                 // An entry just behind the start is one the disc already touches (exact
                 // contacts of equal discs land on such ties): it blocks the roll at once.
                 let (ps, w) = match travel(w) {
-                    p if p > 4.0 - SAME_CONTACT => (0.0, start),
+                    p if behind_start(p) => (0.0, start),
                     p => (p, w),
                 };
                 if ps < best || (ps == best && hit.is_none_or(|h| e.id < h.id)) {
@@ -436,7 +442,7 @@ impl RandomFall {
             !o.same_image(&pivot)
                 && circle::entry_direction(pc, pbig, oc, big_o, turn).is_some_and(|w| {
                     let p = circle::diamond_sweep(t0, w, turn);
-                    !(SAME_CONTACT..=4.0 - SAME_CONTACT).contains(&p)
+                    p < SAME_CONTACT || behind_start(p)
                 })
         });
         if let Some(o) = blocker {
@@ -455,31 +461,32 @@ impl RandomFall {
 mod tests {
     use super::*;
 
+    fn disc(x: f64, y: f64, r: f64) -> Disc {
+        Disc { x, y, r }
+    }
+
+    /// One clockwise roll of a disc of radius `r` from `from` on `discs[0]`, among `discs`.
+    fn roll_on_first(discs: &[Disc], from: [f64; 2], r: f64) -> Result<Motion, Rest> {
+        let diameters: Vec<f64> = discs.iter().map(|d| 2.0 * d.r).chain([2.0 * r]).collect();
+        let mut fall = RandomFall::new(10.0, &diameters);
+        for &d in discs {
+            fall.grid.insert(d);
+        }
+        let on = Entry {
+            id: 0,
+            disc: discs[0],
+        };
+        fall.roll(on, from, Turn::Clockwise, r, &mut rng::from_seed(1))
+    }
+
     /// A roll that starts a rounding error below the equator of the disc it rolls on (the end
     /// of its reach just behind the start) leaves it at once, instead of going round the disc
     /// into the one on top of it.
     #[test]
     fn a_start_just_below_the_equator_falls_at_once() {
-        let (r, low, top) = (
-            0.5,
-            Disc {
-                x: 5.0,
-                y: 0.5,
-                r: 0.5,
-            },
-            Disc {
-                x: 5.0,
-                y: 1.5,
-                r: 0.5,
-            },
-        );
-        let mut fall = RandomFall::new(10.0, &[1.0, 1.0, 1.0]);
-        fall.grid.insert(low);
-        fall.grid.insert(top);
-        let on = Entry { id: 0, disc: low };
-        let mut rng = rng::from_seed(1);
+        let (r, low) = (0.5, disc(5.0, 0.5, 0.5));
         let from = [low.x + (low.r + r), low.y - 1e-13];
-        match fall.roll(on, from, Turn::Clockwise, r, &mut rng) {
+        match roll_on_first(&[low, disc(5.0, 1.5, 0.5)], from, r) {
             Ok(Motion::Fall { x, from_y, skip }) => {
                 assert_eq!((x, from_y), (6.0, 0.5));
                 assert!(skip.is_some_and(|s| s.id == 0));
@@ -494,25 +501,11 @@ mod tests {
     /// disc on its left.
     #[test]
     fn a_start_just_below_the_floor_line_rests_at_once() {
-        let r = 0.5;
-        let small = Disc {
-            x: 5.0,
-            y: 0.1,
-            r: 0.1,
-        };
-        let left = Disc {
-            x: 4.5,
-            y: 0.3,
-            r: 0.3,
-        };
-        let mut fall = RandomFall::new(10.0, &[0.2, 0.6, 1.0]);
-        fall.grid.insert(small);
-        fall.grid.insert(left);
-        let on = Entry { id: 0, disc: small };
+        let (r, small) = (0.5, disc(5.0, 0.1, 0.1));
         let big = small.r + r;
         let s = (r - small.y) / big - 1e-13;
         let from = [small.x + big * (1.0 - s * s).sqrt(), small.y + big * s];
-        match fall.roll(on, from, Turn::Clockwise, r, &mut rng::from_seed(1)) {
+        match roll_on_first(&[small, disc(4.5, 0.3, 0.3)], from, r) {
             Err((p, supports)) => {
                 assert!((p[0] - from[0]).abs() < 1e-9 && p[1] == r, "{p:?}");
                 assert_eq!(supports, [Some(Support::Disc(0)), Some(Support::Floor)]);
