@@ -6,8 +6,9 @@
 //! not stable, or overlaps a known blocker. Each excluded interval is computed from its exact
 //! boundary radii (closed-form solutions: the site vertically above a centre, level with a
 //! centre, or tangent to a third disc — the Apollonius problem) and shrunk by a relative margin,
-//! so exclusion only ever prunes radii that the exact test would reject: every radius near a
-//! boundary is still tested exactly.
+//! so exclusion only ever prunes radii that the exact test would reject (but for a single
+//! radius between two excluded stretches that alone is allowed: see `exclude_where`): every
+//! radius near an end of an excluded interval is still tested exactly.
 
 use super::circle::PairFrame;
 use crate::geometry::Disc;
@@ -96,14 +97,14 @@ impl Excluded {
         (first <= hi).then_some((first, last))
     }
 
-    /// The start of the first excluded interval beginning above radius `r` (`r` itself
-    /// allowed): the end of `r`'s allowed stretch; infinite when none does.
-    pub fn next_excluded(&self, r: f64) -> f64 {
+    /// The end of the first excluded interval beginning above radius `r` (`r` itself
+    /// allowed), infinite when none does: excluding `(r, end)` excludes the rest of `r`'s
+    /// allowed stretch and joins it to that interval, leaving no sliver between them.
+    pub fn through_next_excluded(&self, r: f64) -> f64 {
         self.spans
             .iter()
-            .map(|&(a, _)| a)
-            .find(|&a| a > r)
-            .unwrap_or(f64::INFINITY)
+            .find(|&&(a, _)| a > r)
+            .map_or(f64::INFINITY, |&(_, b)| b)
     }
 
     /// Starts of the allowed stretches of a range whose smallest and largest allowed radii
@@ -238,14 +239,25 @@ fn push_roots(q2: f64, q1: f64, q0: f64, out: &mut Radii) {
 /// at the midpoint (beyond the range's ends, the first and last stretches extend to infinity).
 /// The cuts are every radius where `bad` may change, so one probe decides a whole stretch; the
 /// property tests below scan 2001 radii per case to check that no stretch is mixed.
+///
+/// Consecutive bad stretches are excluded as one interval, so the margin is left only where
+/// `bad` changes. A cut between two bad stretches is a single radius, bad itself except where
+/// it is good at that radius alone (a site exactly at the floor's depth, a blocker touching the
+/// site there from inside); left to the exact test, it kept a sliver of allowed radii a few
+/// 10^-9 wide alive in a pair that allows nothing else: keyed, popped, found excluded and put
+/// back at search after search (17 % of the instructions at L = 100 d_max, 26 % at L = 1000;
+/// s = 0.97, 3·10^4 discs).
 fn exclude_where(ex: &mut Excluded, cuts: &Radii, bad: impl Fn(f64) -> bool) {
-    let last = cuts.n - 2;
+    let mut run = None;
     for (i, (a, b)) in cuts.stretches().enumerate() {
         if bad(a + 0.5 * (b - a)) {
-            let lo = if i == 0 { f64::NEG_INFINITY } else { a };
-            let hi = if i == last { f64::INFINITY } else { b };
-            ex.add(lo, hi);
+            run.get_or_insert(if i == 0 { f64::NEG_INFINITY } else { a });
+        } else if let Some(lo) = run.take() {
+            ex.add(lo, a);
         }
+    }
+    if let Some(lo) = run {
+        ex.add(lo, f64::INFINITY);
     }
 }
 
@@ -326,8 +338,12 @@ mod tests {
         assert_eq!(range(-2.0, 0.2), None);
         let starts: Vec<f64> = e.allowed_starts(range(0.0, 10.0).unwrap()).collect();
         assert!(starts.len() == 2 && near(starts[0], 0.5) && near(starts[1], 3.0));
-        assert!((e.next_excluded(0.75) - 1.0).abs() < 1e-6);
-        assert_eq!(e.next_excluded(3.5), f64::INFINITY);
+        assert!((e.through_next_excluded(0.75) - 3.0).abs() < 1e-6);
+        assert_eq!(e.through_next_excluded(3.5), f64::INFINITY);
+        let mut joined = e.clone();
+        joined.add(0.75, e.through_next_excluded(0.75));
+        assert_eq!(joined.allowed_range(0.6, 10.0).map(|(f, _)| f), Some(0.6));
+        assert!(joined.contains(1.0 - 1e-10) && joined.spans.len() == 2);
         e.add(4.0, f64::INFINITY);
         assert!(e
             .allowed_range(0.0, 10.0)
@@ -348,6 +364,9 @@ mod tests {
         for r in [0.3, 0.51, 1.0, 1.99] {
             assert!(ex.contains(r), "r = {r} not excluded: {ex:?}");
         }
+        // Nothing is left allowed, not even at the existence radius between the two stretches.
+        assert_eq!(ex.allowed_range(0.1, 2.0), None, "{ex:?}");
+        assert_eq!(ex.spans.len(), 1);
     }
 
     fn disc() -> impl Strategy<Value = Disc> {

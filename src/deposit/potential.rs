@@ -932,14 +932,14 @@ impl Potential {
     }
 
     /// Pair `slot`'s free, stable site for radius `r` was found unreachable: exclude the radii
-    /// above r up to its first blocker. Every front disc that may block the pair's site at some
-    /// radius is made an exclusion first, so the sites of the radii ρ in between are free of
-    /// the front at ρ, hence at r: the path of sites from r to ρ stays in the bounded face of
-    /// free space (for radius r) that holds the site at r, and the face holding the site at ρ,
-    /// for radius ρ, lies inside it (free space only shrinks as the radius grows). So those
-    /// sites are unreachable, and stay so, as obstacles only accumulate. Without this, the same
-    /// pocket is walked again at every search that meets the pair (18 times per pocket on
-    /// average at 10^5 discs, s = 0.97).
+    /// above r up to its first blocker (joined to that blocker's interval). Every front disc
+    /// that may block the pair's site at some radius is made an exclusion first, so the sites
+    /// of the radii ρ in between are free of the front at ρ, hence at r: the path of sites from
+    /// r to ρ stays in the bounded face of free space (for radius r) that holds the site at r,
+    /// and the face holding the site at ρ, for radius ρ, lies inside it (free space only
+    /// shrinks as the radius grows). So those sites are unreachable, and stay so, as obstacles
+    /// only accumulate. Without this, the same pocket is walked again at every search that
+    /// meets the pair (18 times per pocket on average at 10^5 discs, s = 0.97).
     fn exclude_unreachable(&mut self, slot: u32, r: f64) {
         let p = &self.pairs[slot as usize];
         let (da, db) = self.pair_discs(p);
@@ -969,7 +969,7 @@ impl Potential {
         // A front disc within the overlap tolerance of the site at r leaves r excluded: the
         // path of sites would start inside it, so nothing more is claimed.
         if !excluded.contains(r) {
-            let end = excluded.next_excluded(r);
+            let end = excluded.through_next_excluded(r);
             excluded.add(r, end);
         }
     }
