@@ -272,7 +272,11 @@ pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64, depth: f64) -> 
         splits.push(f.existence_radius());
     }
     stability_splits(a, b, &mut splits);
-    floor_splits(a, b, depth, &mut splits);
+    // A stable site lies above both centres; with one at r_hi or higher, a disc of radius up
+    // to r_hi there cannot reach below the floor, so the floor changes nothing.
+    if a.y.max(b.y) < r_hi {
+        floor_splits(a, b, depth, &mut splits);
+    }
     // A contact point lies between the site and the support's centre, so it is below the site
     // exactly when that centre is, and on the same side in x. The probe therefore tests the
     // centres instead of the contact points: a probe lies inside a stretch of constant
