@@ -186,6 +186,23 @@ impl Grid {
         false
     }
 
+    /// The unwrapped columns `c0..=c1` and rows `r0..=r1` that [`Grid::any_rect`] scans for
+    /// the rectangle `x × y` widened by `extra` and the largest radius; `None` when no stored
+    /// disc can be there. Always inlined: left to the compiler, the queries that share it ran
+    /// 1.7 % more instructions in all.
+    #[inline(always)]
+    fn cells_of(&self, x: [f64; 2], y: [f64; 2], extra: f64) -> Option<([i64; 2], [i64; 2])> {
+        let m = extra + self.r_max;
+        if self.top_row < 0 || y[1] + m < 0.0 {
+            return None;
+        }
+        let (c0, c1) = (self.unwrapped_col(x[0] - m), self.unwrapped_col(x[1] + m));
+        let r1 = self
+            .row(y[1] + m)
+            .min(self.top_in(self.columns(c0, c1), c1 - c0 + 1));
+        Some(([c0, c1], [self.row(y[0] - m), r1]))
+    }
+
     /// Call `f` for every image of every disc whose centre lies within `extra` plus its own
     /// radius of the rectangle `x × y` (and possibly a little beyond: callers test exact
     /// distances), until `f` returns `true`; returns whether it did.
@@ -196,16 +213,11 @@ impl Grid {
         extra: f64,
         mut f: impl FnMut(Entry) -> bool,
     ) -> bool {
-        let m = extra + self.r_max;
-        if self.top_row < 0 || y[1] + m < 0.0 {
+        let Some(([c0, c1], [r0, r1])) = self.cells_of(x, y, extra) else {
             return false;
-        }
-        let (c0, c1) = (self.unwrapped_col(x[0] - m), self.unwrapped_col(x[1] + m));
+        };
         let cols = self.columns(c0, c1);
-        let r1 = self
-            .row(y[1] + m)
-            .min(self.top_in(cols.clone(), c1 - c0 + 1));
-        (self.row(y[0] - m)..=r1).any(|row| self.scan(row, cols.clone(), &mut f))
+        (r0..=r1).any(|row| self.scan(row, cols.clone(), &mut f))
     }
 
     /// [`Grid::any_rect`] visiting every disc.
@@ -221,9 +233,24 @@ impl Grid {
         self.for_each_rect([x, x], [y, y], extra, f)
     }
 
-    /// [`Grid::any_rect`] around the point `(x, y)`.
-    pub fn any_near(&self, x: f64, y: f64, extra: f64, f: impl FnMut(Entry) -> bool) -> bool {
-        self.any_rect([x, x], [y, y], extra, f)
+    /// [`Grid::any_rect`] around the point `(x, y)`, scanning the point's own cell first: a
+    /// search that stops at its first hit (a blocker of a site) finds it there most often
+    /// (1.8 % fewer instructions in all at L = 100 d_max, s = 0.97, 3·10^4 discs).
+    pub fn any_near(&self, x: f64, y: f64, extra: f64, mut f: impl FnMut(Entry) -> bool) -> bool {
+        let Some(([c0, c1], [r0, r1])) = self.cells_of([x, x], [y, y], extra) else {
+            return false;
+        };
+        let (row, col) = (self.row(y), self.unwrapped_col(x));
+        let own = (r0..=r1).contains(&row);
+        if own && self.scan(row, self.columns(col, col), &mut f) {
+            return true;
+        }
+        let cols = self.columns(c0, c1);
+        (r0..=r1).any(|r| {
+            let skip = if own && r == row { col - c0 } else { -1 };
+            let others = cols.clone().enumerate().filter(|&(i, _)| i as i64 != skip);
+            self.scan(r, others.map(|(_, c)| c), &mut f)
+        })
     }
 
     /// Call `f` once for every disc (canonical x in `[0, L)`) whose centre lies within `extra`
@@ -259,6 +286,32 @@ mod tests {
             prop_assert_eq!(g.unwrapped_col(x), floor);
             prop_assert_eq!(g.row(x), floor.max(0));
             prop_assert_eq!(g.col(x), floor.clamp(0, g.ncols - 1));
+        }
+    }
+
+    proptest! {
+        /// `any_near`, which scans the point's own cell first, visits the images `any_rect`
+        /// visits, each once, in boxes from under two cells wide (the columns wrap) to many.
+        #[test]
+        fn any_near_visits_what_any_rect_visits(
+            width in 1.5f64..12.0,
+            discs in proptest::collection::vec((0.0f64..1.0, 0.0f64..6.0, 0.05f64..0.5), 1..40),
+            (qx, qy, extra) in (-3.0f64..15.0, -1.0f64..8.0, 0.0f64..2.0),
+        ) {
+            let mut g = Grid::new(width, 0.5);
+            for (id, &(u, y, r)) in discs.iter().enumerate() {
+                g.insert(id as u32, Disc { x: u * width, y, r });
+            }
+            let key = |e: Entry| (e.id, e.disc.x.to_bits());
+            let (mut near, mut rect) = (Vec::new(), Vec::new());
+            g.any_near(qx, qy, extra, |e| {
+                near.push(key(e));
+                false
+            });
+            g.for_each_rect([qx, qx], [qy, qy], extra, |e| rect.push(key(e)));
+            near.sort_unstable();
+            rect.sort_unstable();
+            prop_assert_eq!(near, rect);
         }
     }
 
