@@ -235,7 +235,7 @@ impl Grid {
 
     /// [`Grid::any_rect`] around the point `(x, y)`, scanning the point's own cell first: a
     /// search that stops at its first hit (a blocker of a site) finds it there most often
-    /// (1.8 % fewer instructions in all at L = 100 d_max, s = 0.97, 3·10^4 discs).
+    /// (1.6 % fewer instructions in all at L = 100 d_max, s = 0.97, 3·10^4 discs).
     pub fn any_near(&self, x: f64, y: f64, extra: f64, mut f: impl FnMut(Entry) -> bool) -> bool {
         let Some(([c0, c1], [r0, r1])) = self.cells_of([x, x], [y, y], extra) else {
             return false;
