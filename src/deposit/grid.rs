@@ -186,21 +186,32 @@ impl Grid {
         false
     }
 
-    /// The unwrapped columns `c0..=c1` and rows `r0..=r1` that [`Grid::any_rect`] scans for
-    /// the rectangle `x × y` widened by `extra` and the largest radius; `None` when no stored
-    /// disc can be there. Always inlined: left to the compiler, the queries that share it ran
-    /// 1.7 % more instructions in all.
+    /// The cells that [`Grid::any_rect`] scans for the rectangle `x × y` widened by `extra`
+    /// and the largest radius: the first unwrapped column `c0` with the columns from it (as
+    /// [`Grid::columns`] gives them) and the rows `r0..=r1`; `None` when no stored disc can be
+    /// there. Always inlined: left to the compiler, the queries that share it ran 1.7 % more
+    /// instructions in all.
     #[inline(always)]
-    fn cells_of(&self, x: [f64; 2], y: [f64; 2], extra: f64) -> Option<([i64; 2], [i64; 2])> {
+    fn cells_of(
+        &self,
+        x: [f64; 2],
+        y: [f64; 2],
+        extra: f64,
+    ) -> Option<(
+        i64,
+        impl Iterator<Item = (usize, f64)> + Clone + '_,
+        [i64; 2],
+    )> {
         let m = extra + self.r_max;
         if self.top_row < 0 || y[1] + m < 0.0 {
             return None;
         }
         let (c0, c1) = (self.unwrapped_col(x[0] - m), self.unwrapped_col(x[1] + m));
+        let cols = self.columns(c0, c1);
         let r1 = self
             .row(y[1] + m)
-            .min(self.top_in(self.columns(c0, c1), c1 - c0 + 1));
-        Some(([c0, c1], [self.row(y[0] - m), r1]))
+            .min(self.top_in(cols.clone(), c1 - c0 + 1));
+        Some((c0, cols, [self.row(y[0] - m), r1]))
     }
 
     /// Call `f` for every image of every disc whose centre lies within `extra` plus its own
@@ -213,10 +224,9 @@ impl Grid {
         extra: f64,
         mut f: impl FnMut(Entry) -> bool,
     ) -> bool {
-        let Some(([c0, c1], [r0, r1])) = self.cells_of(x, y, extra) else {
+        let Some((_, cols, [r0, r1])) = self.cells_of(x, y, extra) else {
             return false;
         };
-        let cols = self.columns(c0, c1);
         (r0..=r1).any(|row| self.scan(row, cols.clone(), &mut f))
     }
 
@@ -237,7 +247,7 @@ impl Grid {
     /// search that stops at its first hit (a blocker of a site) finds it there most often
     /// (1.6 % fewer instructions in all at L = 100 d_max, s = 0.97, 3·10^4 discs).
     pub fn any_near(&self, x: f64, y: f64, extra: f64, mut f: impl FnMut(Entry) -> bool) -> bool {
-        let Some(([c0, c1], [r0, r1])) = self.cells_of([x, x], [y, y], extra) else {
+        let Some((c0, cols, [r0, r1])) = self.cells_of([x, x], [y, y], extra) else {
             return false;
         };
         let (row, col) = (self.row(y), self.unwrapped_col(x));
@@ -245,7 +255,6 @@ impl Grid {
         if own && self.scan(row, self.columns(col, col), &mut f) {
             return true;
         }
-        let cols = self.columns(c0, c1);
         (r0..=r1).any(|r| {
             let skip = if own && r == row { col - c0 } else { -1 };
             let others = cols.clone().enumerate().filter(|&(i, _)| i as i64 != skip);

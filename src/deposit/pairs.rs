@@ -57,9 +57,9 @@ impl Radii {
 }
 
 /// A set of excluded radii: disjoint open intervals, sorted (the first four kept inline, so a
-/// pair with no more allocates nothing; pairs come and go at every placement, and a new pair
-/// adds 2.6 intervals on average at 10^5 discs, s = 0.97), and a version that every non-empty
-/// [`Excluded::add`] bumps.
+/// pair with no more allocates nothing; pairs come and go at every placement, and a new pair's
+/// initial exclusion holds 1.1 intervals on average at 10^5 discs, s = 0.97), and a version
+/// that every non-empty [`Excluded::add`] bumps.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Excluded {
     spans: SmallVec<[(f64, f64); 4]>,
@@ -245,8 +245,8 @@ fn push_roots(q2: f64, q1: f64, q0: f64, out: &mut Radii) {
 /// it is good at that radius alone (a site exactly at the floor's depth, a blocker touching the
 /// site there from inside); left to the exact test, it kept a sliver of allowed radii a few
 /// 10^-9 wide alive in a pair that allows nothing else: keyed, popped, found excluded and put
-/// back at search after search (17 % of the instructions at L = 100 d_max, 26 % at L = 1000;
-/// s = 0.97, 3·10^4 discs).
+/// back at search after search (17 % of the instructions at L = 100 d_max, s = 0.97, 3·10^4
+/// discs; 26 % at L = 1000 together with the same fix in `Potential::exclude_unreachable`).
 fn exclude_where(ex: &mut Excluded, cuts: &Radii, bad: impl Fn(f64) -> bool) {
     let mut run = None;
     for (i, (a, b)) in cuts.stretches().enumerate() {
