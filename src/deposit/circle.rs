@@ -182,6 +182,20 @@ pub fn floor_entry_angle(c: [f64; 2], big: f64, line: f64, turn: Turn) -> Option
     })
 }
 
+/// Unit vector from `c` to the point of [`floor_entry_angle`], without trigonometric calls
+/// (its `(cos, sin)` up to rounding), or `None` exactly when [`floor_entry_angle`] is `None`.
+pub fn floor_entry_direction(c: [f64; 2], big: f64, line: f64, turn: Turn) -> Option<[f64; 2]> {
+    let s = (line - c[1]) / big;
+    if s <= -1.0 || s >= 1.0 {
+        return None;
+    }
+    let cos = ((1.0 - s) * (1.0 + s)).sqrt();
+    Some(match turn {
+        Turn::Clockwise => [cos, s],
+        Turn::CounterClockwise => [-cos, s],
+    })
+}
+
 /// How far (radians, in `[0, 2π)`) travel from `from` in direction `turn` goes to reach `to`.
 pub fn sweep(from: f64, to: f64, turn: Turn) -> f64 {
     let d = match turn {
@@ -222,6 +236,16 @@ pub fn diamond_sweep(from: f64, to: [f64; 2], turn: Turn) -> f64 {
     } else {
         d
     }
+}
+
+/// Diamond sweeps closer than this to a full turn (1 to 2 nanoradians) are a rounding error
+/// short of it: see [`behind_start`].
+pub const SAME_POINT: f64 = 1e-9;
+
+/// Whether travel `p` (a [`diamond_sweep`] from the start) falls a rounding error short of a
+/// full turn: the point lies just behind the start, so it is met at once.
+pub fn behind_start(p: f64) -> bool {
+    p > 4.0 - SAME_POINT
 }
 
 /// The angle of the top of a circle.
@@ -323,6 +347,21 @@ mod tests {
             let (c, o) = ([0.3, -0.2], [0.3 + ox, -0.2 + oy]);
             let a = entry_angle(c, big, o, big_o, turn);
             let u = entry_direction(c, big, o, big_o, turn);
+            prop_assert_eq!(a.is_some(), u.is_some());
+            if let (Some(a), Some(u)) = (a, u) {
+                prop_assert!((u[0] - a.cos()).abs() < 1e-7 && (u[1] - a.sin()).abs() < 1e-7);
+            }
+        }
+
+        /// The trigonometry-free floor entry direction is the direction of the floor entry
+        /// angle (to 1e-7, for the same reason near tangency).
+        #[test]
+        fn floor_entry_direction_is_the_floor_entry_angle(
+            cy in -3.0f64..3.0, big in 0.1f64..2.0, cw in any::<bool>(),
+        ) {
+            let turn = if cw { Turn::Clockwise } else { Turn::CounterClockwise };
+            let a = floor_entry_angle([0.7, cy], big, 0.25, turn);
+            let u = floor_entry_direction([0.7, cy], big, 0.25, turn);
             prop_assert_eq!(a.is_some(), u.is_some());
             if let (Some(a), Some(u)) = (a, u) {
                 prop_assert!((u[0] - a.cos()).abs() < 1e-7 && (u[1] - a.sin()).abs() < 1e-7);

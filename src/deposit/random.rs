@@ -20,18 +20,12 @@ use super::grid::Entry;
 use super::potential::Placement;
 use crate::geometry::{Disc, PeriodicBox, Support};
 use crate::rng::{self, PackRng};
-use circle::diamond;
+use circle::{behind_start, diamond};
 use std::f64::consts::FRAC_PI_8;
 
 /// Directions whose [`diamond`] angles are closer than this are the same contact (1 to 2 nano-
 /// radians apart).
-const SAME_CONTACT: f64 = 1e-9;
-
-/// Whether travel `p` (a [`circle::diamond_sweep`] from the start) falls a rounding error short
-/// of a full turn: the point lies just behind the start, so it is met at once.
-fn behind_start(p: f64) -> bool {
-    p > 4.0 - SAME_CONTACT
-}
+const SAME_CONTACT: f64 = circle::SAME_POINT;
 
 /// Most fall/roll steps for one disc before it is left where it is.
 const MAX_STEPS: usize = 10_000;
@@ -270,8 +264,7 @@ impl RandomFall {
         // of travel, and the point where the disc would meet the floor line.
         let start = [(from[0] - c[0]) / big, (from[1] - c[1]) / big];
         let equator = [-ahead, 0.0];
-        let s = (r - c[1]) / big;
-        let floor = (s > -1.0 && s < 1.0).then(|| [-ahead * ((1.0 - s) * (1.0 + s)).sqrt(), s]);
+        let floor = circle::floor_entry_direction(c, big, r, turn);
         let t0 = diamond(start);
         let travel = |u: [f64; 2]| circle::diamond_sweep(t0, u, turn);
         // Travel to an end of reach: one a rounding error behind the start (the start a hair

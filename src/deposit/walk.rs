@@ -23,6 +23,7 @@ use super::circle::{self, Turn, TOP};
 use super::grid::{Entry, Grid};
 use crate::geometry::Disc;
 use std::collections::HashMap;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Which face of free space a boundary point belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -197,7 +198,8 @@ impl<'a> Walker<'a> {
     fn walk_in(&self, start: Start, visited: &mut Vec<(u32, f64)>, span: &mut [f64; 2]) -> Reach {
         let r = self.r;
         let limit = 4 * self.grid.len() + 64;
-        let x0 = match start {
+        // The start's point, and its direction from its circle's centre.
+        let (x0, start_dir) = match start {
             Start::Circle { id, disc, theta } => {
                 let p = circle::at([disc.x, disc.y], disc.r + r, theta);
                 if theta.sin() > 0.0 {
@@ -207,84 +209,101 @@ impl<'a> Walker<'a> {
                         return Reach::Outer;
                     }
                 }
-                p[0]
+                (p[0], [theta.cos(), theta.sin()])
             }
-            Start::Floor { x } => x,
+            Start::Floor { x } => (x, [1.0, 0.0]),
         };
         let mut pos = start;
+        // On a circle, the direction of `pos` from the centre (any length): travel along the
+        // circle is compared in diamond angles from it, so a step calls no trigonometric
+        // function per neighbour.
+        let mut dir = start_dir;
         for step in 0..limit {
-            match pos {
+            let x = match pos {
                 Start::Circle { id, disc, theta } => {
                     let c = [disc.x, disc.y];
                     let big = disc.r + r;
                     span[0] = span[0].min(c[0] - big);
                     span[1] = span[1].max(c[0] + big);
-                    let mut best = f64::INFINITY;
-                    let mut next: Option<(Option<Entry>, f64)> = None;
+                    let t0 = circle::diamond(dir);
+                    // The first entry ahead: its travel (a diamond angle), its obstacle (`None`:
+                    // the floor) and its direction.
+                    let mut travel = f64::INFINITY;
+                    let mut next: Option<(Option<Entry>, [f64; 2])> = None;
                     self.grid.for_each_near(c[0], c[1], big + r, |e| {
                         if e.is_image(id, &disc) {
                             return;
                         }
                         let o = [e.disc.x, e.disc.y];
-                        if let Some(a) =
-                            circle::entry_angle(c, big, o, e.disc.r + r, Turn::Clockwise)
+                        if let Some(w) =
+                            circle::entry_direction(c, big, o, e.disc.r + r, Turn::Clockwise)
                         {
-                            let d = circle::sweep(theta, a, Turn::Clockwise);
-                            if d < best {
-                                best = d;
-                                next = Some((Some(e), a));
+                            let d = circle::diamond_sweep(t0, w, Turn::Clockwise);
+                            if d < travel {
+                                travel = d;
+                                next = Some((Some(e), w));
                             }
                         }
                     });
-                    if let Some(a) = circle::floor_entry_angle(c, big, r, Turn::Clockwise) {
-                        let d = circle::sweep(theta, a, Turn::Clockwise);
-                        if d < best {
-                            best = d;
-                            next = Some((None, a));
+                    if let Some(w) = circle::floor_entry_direction(c, big, r, Turn::Clockwise) {
+                        let d = circle::diamond_sweep(t0, w, Turn::Clockwise);
+                        if d < travel {
+                            travel = d;
+                            next = Some((None, w));
                         }
                     }
-                    visited.push((id, theta - 0.5 * best.min(std::f64::consts::TAU)));
-                    let to_top = circle::sweep(theta, TOP, Turn::Clockwise);
+                    // The stretch walked on this circle in radians, on the same side of a full
+                    // turn as its diamond angle (the two can disagree by rounding only next to
+                    // the current point).
+                    let len = next.map_or(TAU, |(_, w)| {
+                        match circle::sweep(theta, w[1].atan2(w[0]), Turn::Clockwise) {
+                            l if travel < 1.0 && l > 3.0 * FRAC_PI_2 => 0.0,
+                            l if travel > 3.0 && l < FRAC_PI_2 => TAU,
+                            l => l,
+                        }
+                    });
+                    visited.push((id, theta - 0.5 * len));
+                    let to_top = circle::diamond_sweep(t0, [0.0, 1.0], Turn::Clockwise);
                     let to_start = match start {
                         Start::Circle {
-                            id: sid,
-                            disc: sd,
-                            theta: st,
+                            id: sid, disc: sd, ..
                         } if step > 0 && sid == id && (sd.x - disc.x).abs() < 1e-9 => {
                             // Arriving a rounding error past the start is arriving at it.
-                            let d = circle::sweep(theta, st, Turn::Clockwise);
-                            if d > std::f64::consts::TAU - 1e-9 {
-                                0.0
-                            } else {
-                                d
+                            match circle::diamond_sweep(t0, start_dir, Turn::Clockwise) {
+                                d if circle::behind_start(d) => 0.0,
+                                d => d,
                             }
                         }
                         _ => f64::INFINITY,
                     };
-                    if to_top <= best
+                    if to_top <= travel
                         && to_top < to_start
                         && self.free_up(circle::at(c, big, TOP), Some((id, disc)))
                     {
                         return Reach::Outer;
                     }
-                    if to_start <= best {
+                    if to_start <= travel {
                         return Reach::Pocket;
                     }
-                    if self.passes_known(id, theta, best) {
+                    if self.passes_known(id, theta, len) {
                         return Reach::Known;
                     }
-                    let Some((obstacle, a)) = next else {
+                    let Some((obstacle, w)) = next else {
                         return Reach::Pocket;
                     };
-                    let q = circle::at(c, big, a);
+                    let q = [c[0] + big * w[0], c[1] + big * w[1]];
                     pos = match obstacle {
-                        Some(e) => Start::Circle {
-                            id: e.id,
-                            disc: e.disc,
-                            theta: (q[1] - e.disc.y).atan2(q[0] - e.disc.x),
-                        },
+                        Some(e) => {
+                            dir = [q[0] - e.disc.x, q[1] - e.disc.y];
+                            Start::Circle {
+                                id: e.id,
+                                disc: e.disc,
+                                theta: dir[1].atan2(dir[0]),
+                            }
+                        }
                         None => Start::Floor { x: q[0] },
                     };
+                    q[0]
                 }
                 Start::Floor { x } => {
                     let next = self.next_on_floor(x);
@@ -302,22 +321,20 @@ impl<'a> Walker<'a> {
                     if self.floor_stretch_open(x, xb) {
                         return Reach::Outer;
                     }
-                    let Some((e, _)) = next else {
+                    let Some((e, xl)) = next else {
                         return Reach::Tunnel;
                     };
-                    let s = (r - e.disc.y) / (e.disc.r + r);
+                    // Onto the obstacle's circle where it crosses the floor line, travelling
+                    // clockwise (the crossing on its left side).
+                    let s = ((r - e.disc.y) / (e.disc.r + r)).clamp(-1.0, 1.0);
+                    dir = [-((1.0 - s) * (1.0 + s)).sqrt(), s];
                     pos = Start::Circle {
                         id: e.id,
                         disc: e.disc,
-                        theta: std::f64::consts::PI - s.clamp(-1.0, 1.0).asin(),
+                        theta: PI - s.asin(),
                     };
+                    xl
                 }
-            }
-            let x = match pos {
-                Start::Circle { disc, theta, .. } => {
-                    circle::at([disc.x, disc.y], disc.r + r, theta)[0]
-                }
-                Start::Floor { x } => x,
             };
             if (x - x0).abs() > self.width + 2.0 * self.reach {
                 return Reach::Tunnel;
