@@ -55,8 +55,9 @@ use super::pairs::{self, Excluded};
 use super::walk::{Bounded, Reach, Start, Walker};
 use crate::geometry::{rem_period, Disc, Support};
 use crate::rng::{self, PackRng};
+use rustc_hash::FxHashSet;
 use std::cmp::Reverse;
-use std::collections::{BTreeMap, BinaryHeap, HashMap, HashSet, VecDeque};
+use std::collections::{BTreeMap, BinaryHeap, VecDeque};
 use std::f64::consts::TAU;
 
 /// Ratio between the largest and the smallest radius of one search bin. Wider bins key each
@@ -363,7 +364,7 @@ struct Scratch {
     partners: Vec<(u32, i8)>,
     /// Front discs to check for burial, in order, and the same as a set.
     queue: Vec<u32>,
-    queued: HashSet<u32>,
+    queued: FxHashSet<u32>,
     /// Discs bordering a face a burial walk found bounded.
     closed: Vec<u32>,
     /// Arcs `(start, length)` of a dilated circle covered by its neighbours, or stretches of
@@ -534,7 +535,7 @@ impl Potential {
             floor_open_max: (FLOOR_OPEN_PER_COLUMN * width / (2.0 * r_max)) as usize,
             floor_cover: FloorCover::new(width, r_min),
             floor_tries: floor_tries(width, r_max),
-            bounded: HashMap::new(),
+            bounded: Bounded::default(),
             bins,
             pairs: Vec::new(),
             gens: Vec::new(),
@@ -1351,6 +1352,7 @@ impl Potential {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::collections::HashSet;
 
     /// One pocket found unreachable at ever smaller radii (each time a wider stretch), with
     /// many narrower stretches of the same pocket at larger radii starting between its left end

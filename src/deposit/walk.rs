@@ -22,7 +22,7 @@
 use super::circle::{self, Turn, TOP};
 use super::grid::{Entry, Grid};
 use crate::geometry::Disc;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Which face of free space a boundary point belongs to.
@@ -40,8 +40,8 @@ pub enum Reach {
 }
 
 /// Angles (radians) on discs' dilated circles at the smallest radius, by disc id, known to lie
-/// on bounded faces.
-pub type Bounded = HashMap<u32, Vec<f64>>;
+/// on bounded faces (a fast non-cryptographic hash of the id: looked up at every walk step).
+pub type Bounded = FxHashMap<u32, Vec<f64>>;
 
 /// A point on the boundary of free space where a walk starts.
 #[derive(Clone, Copy, Debug)]
