@@ -7,7 +7,7 @@
 //! Angles are measured counter-clockwise from +x, in radians.
 
 use crate::geometry::Disc;
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::TAU;
 
 /// The centre of a disc of radius `r` touching both `a` and `b` from above: the intersection of
 /// their circles dilated by `r` on the upper side of the line from the left centre to the right
@@ -141,14 +141,16 @@ pub fn entry_angle(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64, turn: Turn) -
     })
 }
 
-/// The arc of the circle `(c, big)` inside the circle `(o, big_o)`, from its counter-clockwise
-/// end to its clockwise end (both as [`entry_angle`] gives them, bit for bit); `None` if the
-/// circles do not cross.
-pub fn covered_arc(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64) -> Option<(f64, f64)> {
-    let ([dx, dy], _, cos_a) = crossing(c, big, o, big_o)?;
-    let alpha = cos_a.acos();
-    let phi = dy.atan2(dx);
-    Some((phi - alpha, phi + alpha))
+/// The arc of the circle `(c, big)` inside the circle `(o, big_o)` as diamond angles (see
+/// [`diamond`]): its counter-clockwise end and its length counter-clockwise to its clockwise end
+/// (the [`entry_direction`]s), in `[0, 4]`; `None` if the circles do not cross. When the ends
+/// coincide (the angle between each and `o` rounded to 0 or to a half turn: circles a rounding
+/// error from tangency), the arc is nothing or the full turn (4) accordingly.
+pub fn covered_diamond(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64) -> Option<(f64, f64)> {
+    let ([cw, ccw], cos_a) = crossing_directions(c, big, o, big_o)?;
+    let from = diamond(ccw);
+    let len = diamond_ccw(from, diamond(cw));
+    Some((from, if len == 0.0 && cos_a < 0.0 { 4.0 } else { len }))
 }
 
 /// Unit vector from `c` to the point of [`entry_angle`], without trigonometric calls (equal to
@@ -160,30 +162,36 @@ pub fn entry_direction(
     big_o: f64,
     turn: Turn,
 ) -> Option<[f64; 2]> {
+    let ([cw, ccw], _) = crossing_directions(c, big, o, big_o)?;
+    Some(match turn {
+        Turn::Clockwise => cw,
+        Turn::CounterClockwise => ccw,
+    })
+}
+
+/// The [`entry_direction`]s of both turns, clockwise first, and the cosine of the angle at `c`
+/// between either and the direction to `o`.
+fn crossing_directions(
+    c: [f64; 2],
+    big: f64,
+    o: [f64; 2],
+    big_o: f64,
+) -> Option<([[f64; 2]; 2], f64)> {
     let ([dx, dy], d, cos_a) = crossing(c, big, o, big_o)?;
     let sin_a = ((1.0 - cos_a) * (1.0 + cos_a)).sqrt();
     let (ux, uy) = (dx / d, dy / d);
-    Some(match turn {
-        Turn::Clockwise => [ux * cos_a - uy * sin_a, uy * cos_a + ux * sin_a],
-        Turn::CounterClockwise => [ux * cos_a + uy * sin_a, uy * cos_a - ux * sin_a],
-    })
+    Some((
+        [
+            [ux * cos_a - uy * sin_a, uy * cos_a + ux * sin_a],
+            [ux * cos_a + uy * sin_a, uy * cos_a - ux * sin_a],
+        ],
+        cos_a,
+    ))
 }
 
-/// Angle where travel along the circle `(c, big)` in direction `turn` goes below the line
-/// `y = line` (descending through it), or `None` if the circle stays above the line.
-pub fn floor_entry_angle(c: [f64; 2], big: f64, line: f64, turn: Turn) -> Option<f64> {
-    let s = (line - c[1]) / big;
-    if s <= -1.0 || s >= 1.0 {
-        return None;
-    }
-    Some(match turn {
-        Turn::Clockwise => s.asin(),
-        Turn::CounterClockwise => PI - s.asin(),
-    })
-}
-
-/// Unit vector from `c` to the point of [`floor_entry_angle`], without trigonometric calls
-/// (its `(cos, sin)` up to rounding), or `None` exactly when [`floor_entry_angle`] is `None`.
+/// Unit vector from `c` to the point where travel along the circle `(c, big)` in direction
+/// `turn` goes below the line `y = line` (descending through it), without trigonometric calls;
+/// `None` if the circle does not cross the line.
 pub fn floor_entry_direction(c: [f64; 2], big: f64, line: f64, turn: Turn) -> Option<[f64; 2]> {
     let s = (line - c[1]) / big;
     if s <= -1.0 || s >= 1.0 {
@@ -194,6 +202,15 @@ pub fn floor_entry_direction(c: [f64; 2], big: f64, line: f64, turn: Turn) -> Op
         Turn::Clockwise => [cos, s],
         Turn::CounterClockwise => [-cos, s],
     })
+}
+
+/// The arc of the circle `(c, big)` below the line `y = line`, as [`covered_diamond`] gives
+/// an arc: from its left end counter-clockwise through the bottom to its right end (the
+/// [`floor_entry_direction`]s); `None` if the circle does not cross the line.
+pub fn floor_covered_diamond(c: [f64; 2], big: f64, line: f64) -> Option<(f64, f64)> {
+    let left = floor_entry_direction(c, big, line, Turn::CounterClockwise)?;
+    let from = diamond(left);
+    Some((from, diamond_ccw(from, diamond([-left[0], left[1]]))))
 }
 
 /// How far (radians, in `[0, 2π)`) travel from `from` in direction `turn` goes to reach `to`.
@@ -248,18 +265,37 @@ pub fn behind_start(p: f64) -> bool {
     p > 4.0 - SAME_POINT
 }
 
-/// The angle of the top of a circle.
-pub const TOP: f64 = FRAC_PI_2;
+/// The diamond angle of the top of a circle.
+pub const TOP: f64 = 1.0;
 
-/// Point of the circle `(c, big)` at angle `theta`.
-pub fn at(c: [f64; 2], big: f64, theta: f64) -> [f64; 2] {
-    [c[0] + big * theta.cos(), c[1] + big * theta.sin()]
+/// The top of the circle `(c, big)`.
+pub fn top(c: [f64; 2], big: f64) -> [f64; 2] {
+    [c[0], c[1] + big]
+}
+
+/// A direction (not of unit length) whose [`diamond`] angle is `t` (taken modulo 4).
+pub fn undiamond(t: f64) -> [f64; 2] {
+    let t = t.rem_euclid(4.0);
+    let (q, f) = (t.floor(), t - t.floor());
+    match q as u8 {
+        0 | 4 => [1.0 - f, f],
+        1 => [-f, 1.0 - f],
+        2 => [f - 1.0, -f],
+        _ => [f, f - 1.0],
+    }
+}
+
+/// How far travel counter-clockwise from diamond angle `from` goes to reach diamond angle `to`,
+/// in `[0, 4)` (a full turn is 4).
+pub fn diamond_ccw(from: f64, to: f64) -> f64 {
+    crate::geometry::rem_period(to - from, 4.0)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use std::f64::consts::PI;
 
     fn disc(x: f64, y: f64, r: f64) -> Disc {
         Disc { x, y, r }
@@ -304,9 +340,41 @@ mod tests {
             assert!((u[0] - a.cos()).abs() < 1e-15 && (u[1] - a.sin()).abs() < 1e-15);
         }
         assert!(entry_direction(c, 1.0, [3.0, 0.0], 1.0, Turn::Clockwise).is_none());
-        let f = floor_entry_angle([0.0, 0.5], 1.0, 0.0, Turn::Clockwise).unwrap();
-        assert!((f + PI / 6.0).abs() < 1e-15);
-        assert!((sweep(TOP, f, Turn::Clockwise) - (PI / 2.0 + PI / 6.0)).abs() < 1e-15);
+        let f = floor_entry_direction([0.0, 0.5], 1.0, 0.0, Turn::Clockwise).unwrap();
+        assert!((f[0] - 0.75f64.sqrt()).abs() < 1e-15 && f[1] == -0.5);
+        assert_eq!(diamond([0.0, 2.0]), TOP);
+        assert_eq!(top([1.0, 2.0], 0.5), [1.0, 2.5]);
+    }
+
+    /// Whether angle `th` (radians) lies on the arc from `lo` counter-clockwise by `len`
+    /// radians: the reference for the diamond arcs.
+    fn in_radian_arc(th: f64, lo: f64, len: f64) -> bool {
+        sweep(lo, th, Turn::CounterClockwise) < len
+    }
+
+    /// Whether the direction of angle `th` lies on the diamond arc `(lo, len)`.
+    fn in_diamond_arc(th: f64, (lo, len): (f64, f64)) -> bool {
+        diamond_ccw(lo, diamond([th.cos(), th.sin()])) < len
+    }
+
+    /// Arcs next to nothing and next to the full turn come out on the right side of it.
+    #[test]
+    fn covered_arcs_near_nothing_and_near_everything() {
+        let c = [0.0, 0.0];
+        let (_, len) = covered_diamond(c, 1.0, [1.999_999_999_9, 0.0], 1.0).unwrap();
+        assert!(len < 1e-4, "{len}");
+        let (_, len) = covered_diamond(c, 1.0, [1.0 + 1e-9, 0.0], 2.0).unwrap();
+        assert!(len > 3.99, "{len}");
+        // Inside a larger circle a rounding error from tangency, the cosine rounds to −1 and
+        // both ends are one direction: the whole circle is covered.
+        let (big, big_o) = (1.759876031166646, 2.9762424003759875);
+        let (_, len) = covered_diamond(c, big, [1.2163663692093418, 0.0], big_o).unwrap();
+        assert_eq!(len, 4.0);
+        let (lo, len) = floor_covered_diamond([0.0, 0.5], 1.0, 0.0).unwrap();
+        assert!((lo + len - (4.0 - diamond([0.75f64.sqrt(), 0.5]))).abs() < 1e-15);
+        assert!(len < 2.0);
+        let (_, len) = floor_covered_diamond([0.0, -0.5], 1.0, 0.0).unwrap();
+        assert!(len > 2.0);
     }
 
     proptest! {
@@ -354,17 +422,63 @@ mod tests {
         }
 
         /// The trigonometry-free floor entry direction is the direction of the floor entry
-        /// angle (to 1e-7, for the same reason near tangency).
+        /// angle (`asin`; to 1e-7, for the same reason near tangency).
         #[test]
         fn floor_entry_direction_is_the_floor_entry_angle(
             cy in -3.0f64..3.0, big in 0.1f64..2.0, cw in any::<bool>(),
         ) {
             let turn = if cw { Turn::Clockwise } else { Turn::CounterClockwise };
-            let a = floor_entry_angle([0.7, cy], big, 0.25, turn);
+            let s = (0.25 - cy) / big;
+            let a = (s > -1.0 && s < 1.0).then(|| if cw { s.asin() } else { PI - s.asin() });
             let u = floor_entry_direction([0.7, cy], big, 0.25, turn);
             prop_assert_eq!(a.is_some(), u.is_some());
             if let (Some(a), Some(u)) = (a, u) {
                 prop_assert!((u[0] - a.cos()).abs() < 1e-7 && (u[1] - a.sin()).abs() < 1e-7);
+            }
+        }
+
+        /// A direction from [`undiamond`] has the diamond angle asked for.
+        #[test]
+        fn undiamond_inverts_diamond(t in -8.0f64..8.0) {
+            let back = diamond(undiamond(t));
+            prop_assert!(diamond_ccw(t, back).min(diamond_ccw(back, t)) < 1e-12, "{t} {back}");
+        }
+
+        /// The diamond arc covered by a circle holds exactly the directions the radian arc
+        /// (from the entry angles) holds, away from its ends (fails if the ends are swapped or
+        /// an arc comes out on the wrong side of a half turn).
+        #[test]
+        fn covered_diamond_is_the_covered_arc(
+            big in 0.1f64..2.0, ox in -3.0f64..3.0, oy in -3.0f64..3.0, big_o in 0.1f64..2.0,
+            th in -4.0f64..4.0,
+        ) {
+            let (c, o) = ([0.3, -0.2], [0.3 + ox, -0.2 + oy]);
+            let lo = entry_angle(c, big, o, big_o, Turn::CounterClockwise);
+            let hi = entry_angle(c, big, o, big_o, Turn::Clockwise);
+            let arc = covered_diamond(c, big, o, big_o);
+            prop_assert_eq!(lo.is_some(), arc.is_some());
+            if let (Some(lo), Some(hi), Some(arc)) = (lo, hi, arc) {
+                let near_end = [lo, hi].iter().any(|&e| {
+                    let d = sweep(e, th, Turn::CounterClockwise);
+                    !(1e-6..=TAU - 1e-6).contains(&d)
+                });
+                prop_assume!(!near_end);
+                prop_assert_eq!(in_radian_arc(th, lo, hi - lo), in_diamond_arc(th, arc));
+            }
+        }
+
+        /// The same for the arc below the floor line.
+        #[test]
+        fn floor_covered_diamond_is_the_arc_below_the_line(
+            cy in -3.0f64..3.0, big in 0.1f64..2.0, th in -4.0f64..4.0,
+        ) {
+            let arc = floor_covered_diamond([0.7, cy], big, 0.25);
+            let s = (0.25 - cy) / big;
+            prop_assert_eq!(s > -1.0 && s < 1.0, arc.is_some());
+            if let Some(arc) = arc {
+                let y = th.sin();
+                prop_assume!((y - s).abs() > 1e-6);
+                prop_assert_eq!(y < s, in_diamond_arc(th, arc));
             }
         }
     }

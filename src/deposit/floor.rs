@@ -1,8 +1,6 @@
 //! The floor rule of the potential-based protocol: every free, reachable floor position is
 //! equally low, and the disc goes to one drawn uniformly over their total length.
 
-use std::f64::consts::TAU;
-
 /// The gaps left on a circle of circumference `period` by the arcs `(start, length)` in
 /// `covered` (split at the period and sorted in place): `(from, to)` with `from < to`, `from`
 /// in `[0, period)`, sorted by `from`; a gap across the periodic edge has `to > period`. One gap
@@ -91,9 +89,10 @@ fn sort_by_start(arcs: &mut Vec<(f64, f64)>, period: f64) {
     *arcs = sorted;
 }
 
-/// Angular version of [`circle_gaps`] (period 2π).
+/// [`circle_gaps`] of arcs given as diamond angles (period 4, see
+/// [`super::circle::diamond`]).
 pub fn arc_gaps(covered: &mut Vec<(f64, f64)>) -> Vec<(f64, f64)> {
-    circle_gaps(covered, TAU)
+    circle_gaps(covered, 4.0)
 }
 
 /// The stretches `(from, to)` of `stretches` (`from` in `[0, period)`, `to ≤ from + period`,

@@ -58,7 +58,6 @@ use crate::rng::{self, PackRng};
 use rustc_hash::FxHashSet;
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap, VecDeque};
-use std::f64::consts::TAU;
 
 /// Ratio between the largest and the smallest radius of one search bin. Wider bins key each
 /// new pair into fewer bins, and a search is expected to pop more entries (not counted); of the
@@ -382,18 +381,26 @@ enum Outcome {
     Refile,
 }
 
-/// Whether angle `th` lies on the arc from `u` counter-clockwise to `v` (radians, `u ≤ v`).
+/// Whether diamond angle `th` lies on the arc from `u` counter-clockwise to `v` (diamond
+/// angles, `u ≤ v`).
 fn in_arc(th: f64, u: f64, v: f64) -> bool {
-    circle::sweep(u, th, circle::Turn::CounterClockwise) < v - u
+    circle::diamond_ccw(u, th) < v - u
 }
 
-/// An angle inside the arc from `u` counter-clockwise to `v` at (about) its highest point.
+/// The height of the point at diamond angle `t` on a unit circle (the sine of its angle).
+fn height(t: f64) -> f64 {
+    let [x, y] = circle::undiamond(t);
+    y / (x * x + y * y).sqrt()
+}
+
+/// A diamond angle inside the arc from `u` counter-clockwise to `v` at (about) its highest
+/// point.
 fn highest_inner(u: f64, v: f64) -> f64 {
     if in_arc(TOP, u, v) {
         return TOP;
     }
     let inset = 1e-3 * (v - u);
-    if u.sin() > v.sin() {
+    if height(u) > height(v) {
         u + inset
     } else {
         v - inset
@@ -926,9 +933,9 @@ impl Potential {
         let p = &self.pairs[slot as usize];
         let (da, db) = self.pair_discs(p);
         let (id, disc) = if da.x > db.x { (p.j, da) } else { (p.k, db) };
-        let theta = (site[1] - disc.y).atan2(site[0] - disc.x);
+        let dir = [site[0] - disc.x, site[1] - disc.y];
         self.walker(r)
-            .walk(Start::Circle { id, disc, theta }, &mut Vec::new())
+            .walk(Start::Circle { id, disc, dir }, &mut Vec::new())
             == Reach::Outer
     }
 
@@ -1244,9 +1251,7 @@ impl Potential {
         let c = [disc.x, disc.y];
         // A free upward ray from the top of the dilated circle (which the ray test also finds
         // covered when a neighbour covers it) proves the disc borders the unbounded face.
-        let mut outer = self
-            .walker(r)
-            .free_up(circle::at(c, big, TOP), Some((m, disc)));
+        let mut outer = self.walker(r).free_up(circle::top(c, big), Some((m, disc)));
         if outer && !every_arc {
             return false;
         }
@@ -1257,16 +1262,9 @@ impl Potential {
                 return;
             }
             let o = [e.disc.x, e.disc.y];
-            if let Some((lo, hi)) = circle::covered_arc(c, big, o, e.disc.r + r) {
-                covered.push((lo, hi - lo));
-            }
+            covered.extend(circle::covered_diamond(c, big, o, e.disc.r + r));
         });
-        if let (Some(a), Some(b)) = (
-            circle::floor_entry_angle(c, big, r, circle::Turn::CounterClockwise),
-            circle::floor_entry_angle(c, big, r, circle::Turn::Clockwise),
-        ) {
-            covered.push((a, b + TAU - a));
-        }
+        covered.extend(circle::floor_covered_diamond(c, big, r));
         let mut arcs = floor::arc_gaps(&mut covered);
         self.scratch.covered = covered;
         // Points now covered stay covered: forget them.
@@ -1275,11 +1273,7 @@ impl Potential {
         }
         // Upper arcs first: they are the likely ones to face the open top, and a walk from an
         // arc under the bed may go once around a tunnel before it can say so.
-        arcs.sort_by(|a, b| {
-            (0.5 * (b.0 + b.1))
-                .sin()
-                .total_cmp(&(0.5 * (a.0 + a.1)).sin())
-        });
+        arcs.sort_by(|a, b| height(0.5 * (b.0 + b.1)).total_cmp(&height(0.5 * (a.0 + a.1))));
         for (u, v) in arcs {
             let seen = self
                 .bounded
@@ -1289,10 +1283,10 @@ impl Potential {
                 continue;
             }
             let mut visited = Vec::new();
-            let theta = highest_inner(u, v);
+            let dir = circle::undiamond(highest_inner(u, v));
             match self
                 .walker(r)
-                .walk(Start::Circle { id: m, disc, theta }, &mut visited)
+                .walk(Start::Circle { id: m, disc, dir }, &mut visited)
             {
                 Reach::Outer if every_arc => outer = true,
                 Reach::Outer => return false,

@@ -19,11 +19,10 @@
 //! unbounded face (at the smallest radius), the answer is exact: discs that border only bounded
 //! faces cannot change the unbounded face.
 
-use super::circle::{self, Turn, TOP};
+use super::circle::{self, Turn};
 use super::grid::{Entry, Grid};
 use crate::geometry::Disc;
 use rustc_hash::FxHashMap;
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Which face of free space a boundary point belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -39,21 +38,22 @@ pub enum Reach {
     Known,
 }
 
-/// Angles (radians) on discs' dilated circles at the smallest radius, by disc id, known to lie
-/// on bounded faces (a fast non-cryptographic hash of the id: looked up at every walk step).
+/// Diamond angles ([`circle::diamond`]) on discs' dilated circles at the smallest radius, by
+/// disc id, known to lie on bounded faces (a fast non-cryptographic hash of the id: looked up at every walk step).
 pub type Bounded = FxHashMap<u32, Vec<f64>>;
 
 /// A point on the boundary of free space where a walk starts.
 #[derive(Clone, Copy, Debug)]
 pub enum Start {
-    /// On the dilated circle of disc `id` (image centre `disc`), at angle `theta`.
+    /// On the dilated circle of disc `id` (image centre `disc`), in direction `dir` from its
+    /// centre.
     Circle {
         /// Disc id.
         id: u32,
         /// The disc's image in the walk's frame.
         disc: Disc,
-        /// Angle on the dilated circle.
-        theta: f64,
+        /// Direction from the centre (any length but zero).
+        dir: [f64; 2],
     },
     /// On the floor line `y = r` at abscissa `x`.
     Floor {
@@ -85,8 +85,8 @@ impl<'a> Walker<'a> {
     }
 
     /// This walker, also answering [`Reach::Known`] as soon as it passes one of the points of
-    /// `bounded`. Sound for any radius `r ≥ r_min`: a free point at angle θ on a disc's
-    /// dilated circle at `r` reaches the point at θ at `r_min` by a radial segment that a disc
+    /// `bounded`. Sound for any radius `r ≥ r_min`: a free point in direction θ on a disc's
+    /// dilated circle at `r` reaches the point in direction θ at `r_min` by a radial segment that a disc
     /// of radius `r_min` sweeps inside the disc of radius `r`, so if the first were reachable
     /// from above at `r`, the second would be at `r_min`; and a bounded face only ever shrinks
     /// or splits into bounded faces, so a point once on one never borders the unbounded face
@@ -99,13 +99,11 @@ impl<'a> Walker<'a> {
     }
 
     /// Whether a known bounded point of disc `id` lies on the stretch of its dilated circle
-    /// from `theta` clockwise by `len` radians.
-    fn passes_known(&self, id: u32, theta: f64, len: f64) -> bool {
-        self.bounded.and_then(|b| b.get(&id)).is_some_and(|known| {
-            known
-                .iter()
-                .any(|&k| circle::sweep(theta, k, Turn::Clockwise) < len)
-        })
+    /// from diamond angle `from` clockwise by the diamond length `len`.
+    fn passes_known(&self, id: u32, from: f64, len: f64) -> bool {
+        self.bounded
+            .and_then(|b| b.get(&id))
+            .is_some_and(|known| known.iter().any(|&k| circle::diamond_ccw(k, from) < len))
     }
 
     /// Whether the vertical ray up from `p` meets no dilated obstacle (other than the circle of
@@ -182,7 +180,7 @@ impl<'a> Walker<'a> {
     }
 
     /// Walk the boundary from `start`; each circle passed is appended to `visited` as its id
-    /// and the angle of the middle of the stretch walked on it.
+    /// and the diamond angle of the middle of the stretch walked on it.
     pub fn walk(&self, start: Start, visited: &mut Vec<(u32, f64)>) -> Reach {
         self.walk_span(start, visited).0
     }
@@ -198,33 +196,31 @@ impl<'a> Walker<'a> {
     fn walk_in(&self, start: Start, visited: &mut Vec<(u32, f64)>, span: &mut [f64; 2]) -> Reach {
         let r = self.r;
         let limit = 4 * self.grid.len() + 64;
-        // The start's point, and its direction from its circle's centre.
-        let (x0, start_dir) = match start {
-            Start::Circle { id, disc, theta } => {
-                let p = circle::at([disc.x, disc.y], disc.r + r, theta);
-                if theta.sin() > 0.0 {
+        let x0 = match start {
+            Start::Circle { id, disc, dir } => {
+                let scale = (disc.r + r) / (dir[0] * dir[0] + dir[1] * dir[1]).sqrt();
+                let p = [disc.x + scale * dir[0], disc.y + scale * dir[1]];
+                if dir[1] > 0.0 {
                     span[0] = span[0].min(p[0]);
                     span[1] = span[1].max(p[0]);
                     if self.free_up(p, Some((id, disc))) {
                         return Reach::Outer;
                     }
                 }
-                (p[0], [theta.cos(), theta.sin()])
+                p[0]
             }
-            Start::Floor { x } => (x, [1.0, 0.0]),
+            Start::Floor { x } => x,
         };
         let mut pos = start;
-        // On a circle, the direction of `pos` from the centre (any length): travel along the
-        // circle is compared in diamond angles from it, so a step calls no trigonometric
-        // function per neighbour.
-        let mut dir = start_dir;
         for step in 0..limit {
             let x = match pos {
-                Start::Circle { id, disc, theta } => {
+                Start::Circle { id, disc, dir } => {
                     let c = [disc.x, disc.y];
                     let big = disc.r + r;
                     span[0] = span[0].min(c[0] - big);
                     span[1] = span[1].max(c[0] + big);
+                    // Travel along the circle is measured in diamond angles, so a step calls no
+                    // trigonometric function.
                     let t0 = circle::diamond(dir);
                     // The first entry ahead: its travel (a diamond angle), its obstacle (`None`:
                     // the floor) and its direction.
@@ -252,21 +248,14 @@ impl<'a> Walker<'a> {
                             next = Some((None, w));
                         }
                     }
-                    // The stretch walked on this circle in radians, on the same side of a full
-                    // turn as its diamond angle (the two can disagree by rounding only next to
-                    // the current point).
-                    let len = next.map_or(TAU, |(_, w)| {
-                        match circle::sweep(theta, w[1].atan2(w[0]), Turn::Clockwise) {
-                            l if travel < 1.0 && l > 3.0 * FRAC_PI_2 => 0.0,
-                            l if travel > 3.0 && l < FRAC_PI_2 => TAU,
-                            l => l,
-                        }
-                    });
-                    visited.push((id, theta - 0.5 * len));
+                    let len = travel.min(4.0);
+                    visited.push((id, t0 - 0.5 * len));
                     let to_top = circle::diamond_sweep(t0, [0.0, 1.0], Turn::Clockwise);
                     let to_start = match start {
                         Start::Circle {
-                            id: sid, disc: sd, ..
+                            id: sid,
+                            disc: sd,
+                            dir: start_dir,
                         } if step > 0 && sid == id && (sd.x - disc.x).abs() < 1e-9 => {
                             // Arriving a rounding error past the start is arriving at it.
                             match circle::diamond_sweep(t0, start_dir, Turn::Clockwise) {
@@ -278,14 +267,14 @@ impl<'a> Walker<'a> {
                     };
                     if to_top <= travel
                         && to_top < to_start
-                        && self.free_up(circle::at(c, big, TOP), Some((id, disc)))
+                        && self.free_up(circle::top(c, big), Some((id, disc)))
                     {
                         return Reach::Outer;
                     }
                     if to_start <= travel {
                         return Reach::Pocket;
                     }
-                    if self.passes_known(id, theta, len) {
+                    if self.passes_known(id, t0, len) {
                         return Reach::Known;
                     }
                     let Some((obstacle, w)) = next else {
@@ -293,14 +282,11 @@ impl<'a> Walker<'a> {
                     };
                     let q = [c[0] + big * w[0], c[1] + big * w[1]];
                     pos = match obstacle {
-                        Some(e) => {
-                            dir = [q[0] - e.disc.x, q[1] - e.disc.y];
-                            Start::Circle {
-                                id: e.id,
-                                disc: e.disc,
-                                theta: dir[1].atan2(dir[0]),
-                            }
-                        }
+                        Some(e) => Start::Circle {
+                            id: e.id,
+                            disc: e.disc,
+                            dir: [q[0] - e.disc.x, q[1] - e.disc.y],
+                        },
                         None => Start::Floor { x: q[0] },
                     };
                     q[0]
@@ -327,11 +313,10 @@ impl<'a> Walker<'a> {
                     // Onto the obstacle's circle where it crosses the floor line, travelling
                     // clockwise (the crossing on its left side).
                     let s = ((r - e.disc.y) / (e.disc.r + r)).clamp(-1.0, 1.0);
-                    dir = [-((1.0 - s) * (1.0 + s)).sqrt(), s];
                     pos = Start::Circle {
                         id: e.id,
                         disc: e.disc,
-                        theta: PI - s.asin(),
+                        dir: [-((1.0 - s) * (1.0 + s)).sqrt(), s],
                     };
                     xl
                 }
@@ -376,11 +361,10 @@ mod tests {
             w.walk(Start::Floor { x: 10.0 }, &mut Vec::new()),
             Reach::Outer
         );
-        let theta = std::f64::consts::PI * 0.75;
         let start = Start::Circle {
             id: 0,
             disc: discs[0],
-            theta,
+            dir: [-1.0, 1.0],
         };
         assert_eq!(w.walk(start, &mut Vec::new()), Reach::Outer);
         assert!(w.free_up([50.0, 1.01], Some((0, discs[0]))));
@@ -433,13 +417,13 @@ mod tests {
         let inside = |i: usize| Start::Circle {
             id: i as u32,
             disc: discs[i],
-            theta: (cy - discs[i].y).atan2(cx - discs[i].x),
+            dir: [cx - discs[i].x, cy - discs[i].y],
         };
         let mut visited = Vec::new();
         assert_eq!(w.walk(inside(0), &mut visited), Reach::Pocket);
         // Every disc of the ring once, then the start's own disc again.
         assert_eq!(visited.len(), 9, "{visited:?}");
-        let mut bounded = Bounded::new();
+        let mut bounded = Bounded::default();
         let (id, th) = visited.iter().copied().find(|&(id, _)| id == 4).unwrap();
         bounded.insert(id, vec![th]);
         let w = w.with_bounded(&bounded);
@@ -450,13 +434,13 @@ mod tests {
         let top = Start::Circle {
             id: 2,
             disc: discs[2],
-            theta: std::f64::consts::FRAC_PI_2,
+            dir: [0.0, 1.0],
         };
         assert_eq!(w.walk(top, &mut Vec::new()), Reach::Outer);
         let outside = Start::Circle {
             id: 4,
             disc: discs[4],
-            theta: std::f64::consts::PI,
+            dir: [-1.0, 0.0],
         };
         assert_eq!(w.walk(outside, &mut Vec::new()), Reach::Outer);
     }
