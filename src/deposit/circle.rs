@@ -4,7 +4,8 @@
 //!
 //! A placed disc of radius `r_l` "dilated by r" is the circle of radius `r_l + r` around its
 //! centre: the centre of a new disc of radius `r` touches the disc exactly on that circle.
-//! Angles are measured counter-clockwise from +x, in radians.
+//! Angles are measured counter-clockwise from +x, in radians; the engines compare directions by
+//! their [`diamond`] angles instead, which need no trigonometric function.
 
 use crate::geometry::Disc;
 use std::f64::consts::TAU;
@@ -130,7 +131,8 @@ fn crossing(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64) -> Option<([f64; 2],
 }
 
 /// Angle of the point where travel along the circle `(c, big)` in direction `turn` enters the
-/// circle `(o, big_o)`, or `None` if the two circles do not cross.
+/// circle `(o, big_o)`, or `None` if the two circles do not cross. The engines use
+/// [`entry_direction`]; this radian form is the tests' independent reference.
 pub fn entry_angle(c: [f64; 2], big: f64, o: [f64; 2], big_o: f64, turn: Turn) -> Option<f64> {
     let ([dx, dy], _, cos_a) = crossing(c, big, o, big_o)?;
     let alpha = cos_a.acos();
@@ -213,7 +215,8 @@ pub fn floor_covered_diamond(c: [f64; 2], big: f64, line: f64) -> Option<(f64, f
     Some((from, diamond_ccw(from, diamond([-left[0], left[1]]))))
 }
 
-/// How far (radians, in `[0, 2π)`) travel from `from` in direction `turn` goes to reach `to`.
+/// How far (radians, in `[0, 2π)`) travel from `from` in direction `turn` goes to reach `to`
+/// (the tests' reference for [`diamond_sweep`]).
 pub fn sweep(from: f64, to: f64, turn: Turn) -> f64 {
     let d = match turn {
         Turn::Clockwise => from - to,
