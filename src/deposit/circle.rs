@@ -258,8 +258,9 @@ pub fn diamond_sweep(from: f64, to: [f64; 2], turn: Turn) -> f64 {
     }
 }
 
-/// Diamond sweeps closer than this to a full turn (1 to 2 nanoradians) are a rounding error
-/// short of it: see [`behind_start`].
+/// Directions whose [`diamond`] angles are closer than this (1 to 2 nanoradians apart) are the
+/// same point: a sweep this close to nothing or to a full turn ([`behind_start`]) is a rounding
+/// error from the start.
 pub const SAME_POINT: f64 = 1e-9;
 
 /// Whether travel `p` (a [`diamond_sweep`] from the start) falls a rounding error short of a

@@ -20,12 +20,8 @@ use super::grid::Entry;
 use super::potential::Placement;
 use crate::geometry::{Disc, PeriodicBox, Support};
 use crate::rng::{self, PackRng};
-use circle::{behind_start, diamond};
+use circle::{behind_start, diamond, SAME_POINT};
 use std::f64::consts::FRAC_PI_8;
-
-/// Directions whose [`diamond`] angles are closer than this are the same contact (1 to 2 nano-
-/// radians apart).
-const SAME_CONTACT: f64 = circle::SAME_POINT;
 
 /// Most fall/roll steps for one disc before it is left where it is.
 const MAX_STEPS: usize = 10_000;
@@ -41,7 +37,7 @@ const CHUNK_CELLS: f64 = 2.0;
 const CHORD_MAX_PSEUDO: f64 = 1.5;
 
 /// Slack of the chord screen in radii of the rolled-on circle (times the normal's length): far
-/// above rounding and above the [`SAME_CONTACT`] of entries just behind the start.
+/// above rounding and above the [`SAME_POINT`] of entries just behind the start.
 const CHORD_TOL: f64 = 1e-7;
 
 /// Where a disc comes to rest: its centre and supports.
@@ -435,7 +431,7 @@ impl RandomFall {
             !o.same_image(&pivot)
                 && circle::entry_direction(pc, pbig, oc, big_o, turn).is_some_and(|w| {
                     let p = circle::diamond_sweep(t0, w, turn);
-                    p < SAME_CONTACT || behind_start(p)
+                    p < SAME_POINT || behind_start(p)
                 })
         });
         if let Some(o) = blocker {

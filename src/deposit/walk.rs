@@ -39,7 +39,8 @@ pub enum Reach {
 }
 
 /// Diamond angles ([`circle::diamond`]) on discs' dilated circles at the smallest radius, by
-/// disc id, known to lie on bounded faces (a fast non-cryptographic hash of the id: looked up at every walk step).
+/// disc id, known to lie on bounded faces (a fast non-cryptographic hash of the id: looked up
+/// at every walk step).
 pub type Bounded = FxHashMap<u32, Vec<f64>>;
 
 /// A point on the boundary of free space where a walk starts.
@@ -86,11 +87,11 @@ impl<'a> Walker<'a> {
 
     /// This walker, also answering [`Reach::Known`] as soon as it passes one of the points of
     /// `bounded`. Sound for any radius `r ≥ r_min`: a free point in direction θ on a disc's
-    /// dilated circle at `r` reaches the point in direction θ at `r_min` by a radial segment that a disc
-    /// of radius `r_min` sweeps inside the disc of radius `r`, so if the first were reachable
-    /// from above at `r`, the second would be at `r_min`; and a bounded face only ever shrinks
-    /// or splits into bounded faces, so a point once on one never borders the unbounded face
-    /// again.
+    /// dilated circle at `r` reaches the point in direction θ at `r_min` by a radial segment
+    /// that a disc of radius `r_min` sweeps inside the disc of radius `r`, so if the first were
+    /// reachable from above at `r`, the second would be at `r_min`; and a bounded face only
+    /// ever shrinks or splits into bounded faces, so a point once on one never borders the
+    /// unbounded face again.
     pub fn with_bounded(self, bounded: &'a Bounded) -> Self {
         Self {
             bounded: Some(bounded),
@@ -250,7 +251,7 @@ impl<'a> Walker<'a> {
                     }
                     let len = travel.min(4.0);
                     visited.push((id, t0 - 0.5 * len));
-                    let to_top = circle::diamond_sweep(t0, [0.0, 1.0], Turn::Clockwise);
+                    let to_top = circle::diamond_ccw(circle::TOP, t0);
                     let to_start = match start {
                         Start::Circle {
                             id: sid,
@@ -310,13 +311,17 @@ impl<'a> Walker<'a> {
                     let Some((e, xl)) = next else {
                         return Reach::Tunnel;
                     };
-                    // Onto the obstacle's circle where it crosses the floor line, travelling
-                    // clockwise (the crossing on its left side).
-                    let s = ((r - e.disc.y) / (e.disc.r + r)).clamp(-1.0, 1.0);
+                    // Onto the obstacle's circle where it crosses the floor line on its left
+                    // side (where travel along it counter-clockwise would go below the line),
+                    // or at its bottom or top when rounding put it a hair off the line.
+                    let c = [e.disc.x, e.disc.y];
+                    let dir =
+                        circle::floor_entry_direction(c, e.disc.r + r, r, Turn::CounterClockwise)
+                            .unwrap_or([0.0, (r - e.disc.y).signum()]);
                     pos = Start::Circle {
                         id: e.id,
                         disc: e.disc,
-                        dir: [-((1.0 - s) * (1.0 + s)).sqrt(), s],
+                        dir,
                     };
                     xl
                 }
