@@ -129,11 +129,11 @@ fn dead_in<'a>(
 /// Whether the free floor stretch `(a, b)` (`a` in `[0, L)`, `b ≤ a + L`) for the radius of
 /// `walker`, neither known to hold a reachable point nor known dead, is reachable: decided by
 /// a free vertical ray or a walk from its left end.
-fn judge_floor(walker: &Walker<'_>, a: f64, b: f64, visited: &mut Vec<(u32, f64)>) -> Floor {
+fn judge_floor(walker: &Walker<'_>, a: f64, b: f64) -> Floor {
     if let Some(x) = walker.floor_stretch_free(a, b) {
         return Floor::Proved((x, x, x));
     }
-    match walker.walk_span(Start::Floor { x: a }, visited) {
+    match walker.walk_span(Start::Floor { x: a }) {
         (Reach::Outer, [x0, x1]) => Floor::Proved((a, x0, x1)),
         _ => Floor::FoundDead,
     }
@@ -699,7 +699,6 @@ impl Potential {
         let mut covered = std::mem::take(&mut self.scratch.covered);
         self.floor_covered(r, windows, &mut covered);
         let walker = self.walker(r);
-        let mut visited = Vec::new();
         let mut dead = Vec::new();
         let mut proofs = Vec::new();
         // The gaps come sorted by start.
@@ -733,7 +732,7 @@ impl Potential {
                 if known_dead.dead(mid, r) {
                     return false;
                 }
-                match judge_floor(&walker, a, b, &mut visited) {
+                match judge_floor(&walker, a, b) {
                     Floor::Proved(proof) => {
                         proofs.push(proof);
                         true
@@ -866,7 +865,7 @@ impl Potential {
         if self.floor_dead(rem_period(0.5 * (a + b), self.width), r) {
             return false;
         }
-        match judge_floor(&self.walker(r), a, b, &mut Vec::new()) {
+        match judge_floor(&self.walker(r), a, b) {
             Floor::Proved(proof) => {
                 self.floor_reach.insert_all(r, [proof]);
                 true

@@ -183,18 +183,19 @@ impl<'a> Walker<'a> {
     /// Walk the boundary from `start`; each circle passed is appended to `visited` as its id
     /// and the diamond angle of the middle of the stretch walked on it.
     pub fn walk(&self, start: Start, visited: &mut Vec<(u32, f64)>) -> Reach {
-        self.walk_span(start, visited).0
+        let mut span = [f64::INFINITY, f64::NEG_INFINITY];
+        self.walk_in(start, |id, t| visited.push((id, t)), &mut span)
     }
 
-    /// [`Walker::walk`], also returning an abscissa range `[x0, x1]` (walk frame) that holds
-    /// every point of the path walked.
-    pub fn walk_span(&self, start: Start, visited: &mut Vec<(u32, f64)>) -> (Reach, [f64; 2]) {
+    /// [`Walker::walk`] recording no circles, returning instead an abscissa range `[x0, x1]`
+    /// (walk frame) that holds every point of the path walked.
+    pub fn walk_span(&self, start: Start) -> (Reach, [f64; 2]) {
         let mut span = [f64::INFINITY, f64::NEG_INFINITY];
-        let reach = self.walk_in(start, visited, &mut span);
+        let reach = self.walk_in(start, |_, _| {}, &mut span);
         (reach, span)
     }
 
-    fn walk_in(&self, start: Start, visited: &mut Vec<(u32, f64)>, span: &mut [f64; 2]) -> Reach {
+    fn walk_in(&self, start: Start, mut visit: impl FnMut(u32, f64), span: &mut [f64; 2]) -> Reach {
         let r = self.r;
         let limit = 4 * self.grid.len() + 64;
         let x0 = match start {
@@ -250,7 +251,7 @@ impl<'a> Walker<'a> {
                         }
                     }
                     let len = travel.min(4.0);
-                    visited.push((id, t0 - 0.5 * len));
+                    visit(id, t0 - 0.5 * len);
                     let to_top = circle::diamond_ccw(circle::TOP, t0);
                     let to_start = match start {
                         Start::Circle {
