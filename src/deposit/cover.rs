@@ -3,9 +3,8 @@
 //! regions (a vertical strip as wide as the falling disc, the band swept by a disc rolling on an
 //! arc): a region meets a disc exactly when it meets one of the disc's cells, whatever the
 //! disc's size, so a query near a small disc never wades through cells at the reach of the
-//! largest one. Memory: 4 bytes per cell and 40 per (disc, cell) listing, which carries a copy of
-//! its disc so that a query reads no second array (6 % faster on the AMD EPYC VM, for about
-//! 50 bytes more per disc).
+//! largest one. Memory is compact: 4 bytes per cell, 12 per (disc, cell) listing, the discs
+//! themselves.
 //!
 //! Queries return periodic *images* (as [`super::grid::Grid`] does): a disc is reported once per
 //! image that meets the queried region, its x shifted by a multiple of the box width, so
@@ -29,8 +28,6 @@ const WRAP_RIGHT: u8 = 16;
 /// One listing of a disc in a cell.
 #[derive(Clone, Copy, Debug)]
 struct Link {
-    /// The disc (canonical x in `[0, L)`).
-    disc: Disc,
     /// The disc's id.
     id: u32,
     /// The next listing of the same cell (`NIL` at the end).
@@ -46,8 +43,8 @@ pub struct CoverGrid {
     ncols: i64,
     cw: f64,
     inv_cw: f64,
-    /// Number of discs stored.
-    n: usize,
+    /// Stored discs, by id (canonical x in `[0, L)`).
+    discs: Vec<Disc>,
     /// First listing of each cell (row-major), `NIL` when empty.
     head: Vec<u32>,
     /// Rows of `head`.
@@ -73,7 +70,7 @@ impl CoverGrid {
             ncols,
             cw,
             inv_cw: 1.0 / cw,
-            n: 0,
+            discs: Vec::with_capacity(diameters.len()),
             head: Vec::new(),
             rows: 0,
             links: Vec::with_capacity(listings),
@@ -88,12 +85,12 @@ impl CoverGrid {
 
     /// Number of discs stored.
     pub fn len(&self) -> usize {
-        self.n
+        self.discs.len()
     }
 
     /// Whether no disc is stored.
     pub fn is_empty(&self) -> bool {
-        self.n == 0
+        self.discs.is_empty()
     }
 
     fn row(&self, y: f64) -> i64 {
@@ -106,8 +103,8 @@ impl CoverGrid {
 
     /// Store a disc (centre x in `[0, L)`) under the next id, `len()`.
     pub fn insert(&mut self, disc: Disc) {
-        let id = u32::try_from(self.n).expect("cover grid: more than 2^32 discs");
-        self.n += 1;
+        let id = u32::try_from(self.discs.len()).expect("cover grid: more than 2^32 discs");
+        self.discs.push(disc);
         let (a0, a1) = (self.col(disc.x - disc.r), self.col(disc.x + disc.r));
         let (b0, b1) = (self.row(disc.y - disc.r), self.row(disc.y + disc.r));
         if self.rows <= b1 {
@@ -138,7 +135,6 @@ impl CoverGrid {
                     .filter(|&l| l != NIL)
                     .expect("cover grid: more than 2^32 - 1 listings");
                 self.links.push(Link {
-                    disc,
                     id,
                     next: self.head[cell],
                     flags,
@@ -158,17 +154,13 @@ impl CoverGrid {
     fn visit(&self, row: i64, (col, lap): (i64, i64), need: u8, f: &mut impl FnMut(Entry)) {
         let mut link = self.head[(row * self.ncols + col) as usize];
         while link != NIL {
-            let Link {
-                disc,
-                id,
-                next,
-                flags,
-            } = self.links[link as usize];
+            let Link { id, next, flags } = self.links[link as usize];
             link = next;
             if flags & need == need {
                 // The listing's unwrapped column is col − L, col or col + L (never both flags).
                 let lap =
                     lap + i64::from(flags & WRAP_LEFT != 0) - i64::from(flags & WRAP_RIGHT != 0);
+                let disc = self.discs[id as usize];
                 f(Entry {
                     id,
                     disc: Disc {
