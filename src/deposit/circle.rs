@@ -280,7 +280,8 @@ pub fn top(c: [f64; 2], big: f64) -> [f64; 2] {
 /// A direction (not of unit length) whose [`diamond`] angle is `t` (taken modulo 4).
 pub fn undiamond(t: f64) -> [f64; 2] {
     let t = t.rem_euclid(4.0);
-    let (q, f) = (t.floor(), t - t.floor());
+    let q = t.floor();
+    let f = t - q;
     match q as u8 {
         0 | 4 => [1.0 - f, f],
         1 => [-f, 1.0 - f],

@@ -183,19 +183,30 @@ impl<'a> Walker<'a> {
     /// Walk the boundary from `start`; each circle passed is appended to `visited` as its id
     /// and the diamond angle of the middle of the stretch walked on it.
     pub fn walk(&self, start: Start, visited: &mut Vec<(u32, f64)>) -> Reach {
-        let mut span = [f64::INFINITY, f64::NEG_INFINITY];
-        self.walk_in(start, |id, t| visited.push((id, t)), &mut span)
+        self.walk_in(start, |id, t| visited.push((id, t)), |_, _| {})
     }
 
     /// [`Walker::walk`] recording no circles, returning instead an abscissa range `[x0, x1]`
     /// (walk frame) that holds every point of the path walked.
     pub fn walk_span(&self, start: Start) -> (Reach, [f64; 2]) {
         let mut span = [f64::INFINITY, f64::NEG_INFINITY];
-        let reach = self.walk_in(start, |_, _| {}, &mut span);
+        let reach = self.walk_in(
+            start,
+            |_, _| {},
+            |x0, x1| span = [span[0].min(x0), span[1].max(x1)],
+        );
         (reach, span)
     }
 
-    fn walk_in(&self, start: Start, mut visit: impl FnMut(u32, f64), span: &mut [f64; 2]) -> Reach {
+    /// The walk: `visit(id, t)` for each circle passed (its id and the diamond angle of the
+    /// middle of the stretch walked on it), `widen(x0, x1)` for abscissa ranges that together
+    /// hold every point of the path walked.
+    fn walk_in(
+        &self,
+        start: Start,
+        mut visit: impl FnMut(u32, f64),
+        mut widen: impl FnMut(f64, f64),
+    ) -> Reach {
         let r = self.r;
         let limit = 4 * self.grid.len() + 64;
         let x0 = match start {
@@ -203,8 +214,7 @@ impl<'a> Walker<'a> {
                 let scale = (disc.r + r) / (dir[0] * dir[0] + dir[1] * dir[1]).sqrt();
                 let p = [disc.x + scale * dir[0], disc.y + scale * dir[1]];
                 if dir[1] > 0.0 {
-                    span[0] = span[0].min(p[0]);
-                    span[1] = span[1].max(p[0]);
+                    widen(p[0], p[0]);
                     if self.free_up(p, Some((id, disc))) {
                         return Reach::Outer;
                     }
@@ -219,8 +229,7 @@ impl<'a> Walker<'a> {
                 Start::Circle { id, disc, dir } => {
                     let c = [disc.x, disc.y];
                     let big = disc.r + r;
-                    span[0] = span[0].min(c[0] - big);
-                    span[1] = span[1].max(c[0] + big);
+                    widen(c[0] - big, c[0] + big);
                     // Travel along the circle is measured in diamond angles, so a step calls no
                     // trigonometric function.
                     let t0 = circle::diamond(dir);
@@ -296,8 +305,7 @@ impl<'a> Walker<'a> {
                 Start::Floor { x } => {
                     let next = self.next_on_floor(x);
                     let xb = next.map_or(x + self.width, |(_, xl)| xl);
-                    span[0] = span[0].min(x);
-                    span[1] = span[1].max(xb);
+                    widen(x, xb);
                     let slack = 1e-9 * self.width;
                     if matches!(start, Start::Floor { .. })
                         && step > 0
