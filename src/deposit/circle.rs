@@ -25,46 +25,74 @@ pub struct PairFrame {
     left: Disc,
     right_r: f64,
     d2: f64,
+    axis: PairAxis,
+}
+
+/// The part of a [`PairFrame`] that costs a square root and two divisions: the distance
+/// between the two centres and the unit vector from the left one to the right one. A pair
+/// whose frame is needed at every test keeps it ([`PairFrame::with_axis`]).
+#[derive(Clone, Copy, Debug)]
+pub struct PairAxis {
     d: f64,
     u: [f64; 2],
+}
+
+/// Discs `a`, `b`, the left one first, and the vector from its centre to the other's.
+fn left_first(a: Disc, b: Disc) -> (Disc, Disc, [f64; 2]) {
+    let (a, b) = if a.x <= b.x { (a, b) } else { (b, a) };
+    (a, b, [b.x - a.x, b.y - a.y])
+}
+
+impl PairAxis {
+    /// The axis of discs `a`, `b`; `None` when their centres are vertically aligned.
+    pub fn new(a: Disc, b: Disc) -> Option<Self> {
+        let (_, _, [ex, ey]) = left_first(a, b);
+        if ex <= 0.0 {
+            return None;
+        }
+        let d = (ex * ex + ey * ey).sqrt();
+        Some(Self {
+            d,
+            u: [ex / d, ey / d],
+        })
+    }
 }
 
 impl PairFrame {
     /// The frame of discs `a`, `b`; `None` when their centres are vertically aligned.
     pub fn new(a: Disc, b: Disc) -> Option<Self> {
-        let (a, b) = if a.x <= b.x { (a, b) } else { (b, a) };
-        let (ex, ey) = (b.x - a.x, b.y - a.y);
-        if ex <= 0.0 {
-            return None;
+        Some(Self::with_axis(a, b, PairAxis::new(a, b)?))
+    }
+
+    /// The frame of discs `a`, `b` from their axis (`PairAxis::new(a, b)`): bit for bit
+    /// [`PairFrame::new`].
+    pub fn with_axis(a: Disc, b: Disc, axis: PairAxis) -> Self {
+        let (left, right, [ex, ey]) = left_first(a, b);
+        Self {
+            left,
+            right_r: right.r,
+            d2: ex * ex + ey * ey,
+            axis,
         }
-        let d2 = ex * ex + ey * ey;
-        let d = d2.sqrt();
-        Some(Self {
-            left: a,
-            right_r: b.r,
-            d2,
-            d,
-            u: [ex / d, ey / d],
-        })
     }
 
     /// The smallest radius with a site: a disc of this radius would touch both discs on the
     /// line between their centres (negative when they overlap).
     pub fn existence_radius(&self) -> f64 {
-        0.5 * (self.d - self.left.r - self.right_r)
+        0.5 * (self.axis.d - self.left.r - self.right_r)
     }
 
     /// The site for a disc of radius `r`, as [`pair_site`].
     pub fn site(&self, r: f64) -> Option<[f64; 2]> {
         let a = self.left;
         let (ra, rb) = (a.r + r, self.right_r + r);
-        let t = (self.d2 + ra * ra - rb * rb) / (2.0 * self.d);
+        let t = (self.d2 + ra * ra - rb * rb) / (2.0 * self.axis.d);
         let h2 = ra * ra - t * t;
         if h2.is_nan() || h2 <= 0.0 {
             return None;
         }
         let h = h2.sqrt();
-        let [ux, uy] = self.u;
+        let [ux, uy] = self.axis.u;
         Some([a.x + t * ux - h * uy, a.y + t * uy + h * ux])
     }
 }

@@ -56,13 +56,14 @@ impl Radii {
     }
 }
 
-/// A set of excluded radii: disjoint open intervals, sorted (the first four kept inline, so a
-/// pair with no more allocates nothing; pairs come and go at every placement, and a new pair's
-/// initial exclusion holds 1.1 intervals on average at 10^5 discs, s = 0.97), and a version
-/// that every non-empty [`Excluded::add`] bumps.
+/// A set of excluded radii: disjoint open intervals, sorted (the first two kept inline, so a
+/// pair with no more allocates nothing; pairs come and go at every placement, and of the pairs
+/// that die in a deposition of 10^5 discs, s = 0.97, 93 % hold one interval, the rest two, none
+/// more; one in 7·10^5 holds three in a box 200 d_max wide), and a version that every
+/// non-empty [`Excluded::add`] bumps.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Excluded {
-    spans: SmallVec<[(f64, f64); 4]>,
+    spans: SmallVec<[(f64, f64); 2]>,
     version: u8,
 }
 
@@ -263,10 +264,17 @@ fn exclude_where(ex: &mut Excluded, cuts: &Radii, bad: impl Fn(f64) -> bool) {
 
 /// Excluded radii of a new pair within `[r_lo, r_hi]`: where no stable site exists, or where
 /// the disc would reach more than `depth` (the overlap tolerance, ≥ 0) below the floor.
-pub fn initial_exclusion(a: Disc, b: Disc, r_lo: f64, r_hi: f64, depth: f64) -> Excluded {
+/// `frame` is `PairFrame::new(a, b)`.
+pub fn initial_exclusion(
+    a: Disc,
+    b: Disc,
+    frame: Option<&PairFrame>,
+    r_lo: f64,
+    r_hi: f64,
+    depth: f64,
+) -> Excluded {
     let mut ex = Excluded::default();
     // Centres one above the other (no frame) have no site at any radius: every probe is bad.
-    let frame = PairFrame::new(a, b);
     let mut splits = Radii::new(r_lo, r_hi);
     if let Some(f) = frame {
         splits.push(f.existence_radius());
@@ -445,7 +453,7 @@ mod tests {
             depth in prop_oneof![Just(0.0), Just(2e-11), 0.0f64..1e-3],
         ) {
             prop_assume!(separate(a, b) && a.y >= a.r && b.y >= b.r);
-            let ex = initial_exclusion(a, b, 0.01, 0.5, depth);
+            let ex = initial_exclusion(a, b, PairFrame::new(a, b).as_ref(), 0.01, 0.5, depth);
             let mut splits = Radii::new(0.01, 0.5);
             floor_splits(a, b, depth, &mut splits);
             for i in 0..=2000 {

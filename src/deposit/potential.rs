@@ -46,7 +46,7 @@
 //!   turned into an excluded radius interval for that pair, and so is an unreachable site (up
 //!   to the pair's first blocker above it: `Potential::exclude_unreachable`).
 
-use super::circle::{self, PairFrame, TOP};
+use super::circle::{self, PairAxis, PairFrame, TOP};
 use super::floor;
 use super::floor_cover::FloorCover;
 use super::floor_reach::FloorReach;
@@ -181,7 +181,11 @@ enum Floor {
 struct Pair {
     j: u32,
     k: u32,
+    /// Box widths added to `k`'s x to give the image that pairs with `j`.
     shift: i8,
+    /// The axis of the two discs, made once with the pair: a pair with none has no site at
+    /// any radius and is never made.
+    axis: PairAxis,
     excluded: Excluded,
 }
 
@@ -571,11 +575,18 @@ impl Potential {
         self.links[m as usize] != NOT_FRONT
     }
 
-    fn pair_discs(&self, p: &Pair) -> (Disc, Disc) {
-        let a = self.discs[p.j as usize];
-        let mut b = self.discs[p.k as usize];
-        b.x += p.shift as f64 * self.width;
+    /// Disc `j` and the image of disc `k` shifted by `shift` box widths.
+    fn pair_discs(&self, j: u32, k: u32, shift: i8) -> (Disc, Disc) {
+        let a = self.discs[j as usize];
+        let mut b = self.discs[k as usize];
+        b.x += shift as f64 * self.width;
         (a, b)
+    }
+
+    /// Pair `p`'s discs and their frame.
+    fn pair_frame(&self, p: &Pair) -> (Disc, Disc, PairFrame) {
+        let (a, b) = self.pair_discs(p.j, p.k, p.shift);
+        (a, b, PairFrame::with_axis(a, b, p.axis))
     }
 
     /// Place a disc of radius `r`; `rng` is drawn from only for a floor position.
@@ -897,8 +908,8 @@ impl Potential {
             }
             return Outcome::Refile;
         }
-        let (da, db) = self.pair_discs(p);
-        let Some((frame, site)) = PairFrame::new(da, db).and_then(|f| Some((f, f.site(r)?))) else {
+        let (da, db, frame) = self.pair_frame(p);
+        let Some(site) = frame.site(r) else {
             return Outcome::Keep;
         };
         if !circle::is_stable(site, da, db) || site[1] < r - self.tol {
@@ -930,7 +941,7 @@ impl Potential {
     /// above: walked from the site along the right support's dilated circle.
     fn reachable(&self, slot: u32, site: [f64; 2], r: f64) -> bool {
         let p = &self.pairs[slot as usize];
-        let (da, db) = self.pair_discs(p);
+        let (da, db) = self.pair_discs(p.j, p.k, p.shift);
         let (id, disc) = if da.x > db.x { (p.j, da) } else { (p.k, db) };
         let dir = [site[0] - disc.x, site[1] - disc.y];
         self.walker(r)
@@ -949,10 +960,7 @@ impl Potential {
     /// meets the pair (18 times per pocket on average at 10^5 discs, s = 0.97).
     fn exclude_unreachable(&mut self, slot: u32, r: f64) {
         let p = &self.pairs[slot as usize];
-        let (da, db) = self.pair_discs(p);
-        let Some(frame) = PairFrame::new(da, db) else {
-            return;
-        };
+        let (da, db, frame) = self.pair_frame(p);
         let (ja, kb, gap) = (p.j, p.k, 2.0 * self.r_max);
         let mut blockers = Vec::new();
         self.front.for_each_rect(
@@ -993,14 +1001,13 @@ impl Potential {
         let part = &bin.parts[i];
         // The part holds [first, last], and every radius of the bin outside it is excluded.
         let starts = p.excluded.allowed_starts((first, last));
-        let (a, c) = self.pair_discs(p);
-        let key = Self::key_in(starts, (a, c, PairFrame::new(a, c)), part.lo, part.hi)?;
+        let (a, c, frame) = self.pair_frame(p);
+        let key = Self::key_in(starts, (a, c, &frame), part.lo, part.hi)?;
         Some((i as u8, key, p.excluded.version()))
     }
 
     /// The heap key of a pair in the bin `[lo, hi]`, from the starts of its allowed stretches
-    /// there ([`Excluded::allowed_starts`]), its discs and their frame (`PairFrame::new(a, b)`,
-    /// which the caller may already have): a `key` such that the pair's site at any allowed
+    /// there ([`Excluded::allowed_starts`]), its discs and their frame: a `key` such that the pair's site at any allowed
     /// radius r of the bin is no lower than `key + (r − lo)` ([`bound`]). The site is stable
     /// throughout an allowed stretch (initial exclusions), and a stable site rises at least as
     /// fast as the radius: r grows both distances to the centres at the same rate, so the
@@ -1011,15 +1018,16 @@ impl Potential {
     /// site at `s` plus `r − s`. A stable site also lies above both centres.
     fn key_in(
         starts: impl Iterator<Item = f64>,
-        (a, b, frame): (Disc, Disc, Option<PairFrame>),
+        (a, b, frame): (Disc, Disc, &PairFrame),
         lo: f64,
         hi: f64,
     ) -> Option<u64> {
         let floor_key = a.y.max(b.y) - (hi - lo);
         let mut key = f64::INFINITY;
         for s in starts {
-            let site = frame.and_then(|f| f.site(s));
-            let y = site.map_or(floor_key, |p| p[1] - 1e-7 * (1.0 + s) - (s - lo));
+            let y = frame
+                .site(s)
+                .map_or(floor_key, |p| p[1] - 1e-7 * (1.0 + s) - (s - lo));
             key = key.min(y.max(floor_key));
         }
         key.is_finite().then(|| key_bits(key))
@@ -1177,14 +1185,25 @@ impl Potential {
     }
 
     fn new_pair(&mut self, j: u32, k: u32, shift: i8) {
-        let mut p = Pair {
+        let (a, b) = self.pair_discs(j, k, shift);
+        let Some(axis) = PairAxis::new(a, b) else {
+            return;
+        };
+        let frame = PairFrame::with_axis(a, b, axis);
+        let p = Pair {
             j,
             k,
             shift,
-            excluded: Excluded::default(),
+            axis,
+            excluded: pairs::initial_exclusion(
+                a,
+                b,
+                Some(&frame),
+                self.r_min,
+                self.r_max,
+                self.tol,
+            ),
         };
-        let (a, b) = self.pair_discs(&p);
-        p.excluded = pairs::initial_exclusion(a, b, self.r_min, self.r_max, self.tol);
         let Some((first, last)) = p.excluded.allowed_range(self.r_min, self.r_max) else {
             return;
         };
@@ -1546,24 +1565,25 @@ mod tests {
             let len = (dx * dx + dy * dy).sqrt().max(1e-3);
             let d = ra + rb + gap;
             let b = Disc { x: d * dx / len, y: 0.5 + d * dy / len, r: rb };
-            let frame = PairFrame::new(a, b);
-            let mut ex = pairs::initial_exclusion(a, b, r_min, r_max, 0.0);
-            if let Some(f) = &frame {
-                for &(x, y, r) in &blockers {
-                    let c = Disc { x, y, r };
-                    if !near(c, a, 0.0) && !near(c, b, 0.0) {
-                        pairs::exclude_blocker(&mut ex, (a, b, f), c, r_min, r_max);
-                    }
+            // Centres one above the other have no site at any radius: no pair is made.
+            let Some(frame) = PairFrame::new(a, b) else {
+                return Ok(());
+            };
+            let mut ex = pairs::initial_exclusion(a, b, Some(&frame), r_min, r_max, 0.0);
+            for &(x, y, r) in &blockers {
+                let c = Disc { x, y, r };
+                if !near(c, a, 0.0) && !near(c, b, 0.0) {
+                    pairs::exclude_blocker(&mut ex, (a, b, &frame), c, r_min, r_max);
                 }
             }
             let starts = ex.allowed_range(lo, hi).into_iter().flat_map(|fl| ex.allowed_starts(fl));
-            let Some(key) = Potential::key_in(starts, (a, b, frame), lo, hi)
+            let Some(key) = Potential::key_in(starts, (a, b, &frame), lo, hi)
             else {
                 return Ok(());
             };
             for i in 0..=400 {
                 let r = lo + (hi - lo) * i as f64 / 400.0;
-                let Some(site) = frame.and_then(|f| f.site(r)) else {
+                let Some(site) = frame.site(r) else {
                     continue;
                 };
                 if ex.contains(r) || !circle::is_stable(site, a, b) {
