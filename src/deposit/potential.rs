@@ -1007,15 +1007,16 @@ impl Potential {
     }
 
     /// The heap key of a pair in the bin `[lo, hi]`, from the starts of its allowed stretches
-    /// there ([`Excluded::allowed_starts`]), its discs and their frame: a `key` such that the pair's site at any allowed
-    /// radius r of the bin is no lower than `key + (r − lo)` ([`bound`]). The site is stable
-    /// throughout an allowed stretch (initial exclusions), and a stable site rises at least as
-    /// fast as the radius: r grows both distances to the centres at the same rate, so the
-    /// site moves along the bisector of the two unit vectors `u_a`, `u_b` from the centres to
-    /// it, at vertical speed `cos((α − β)/2) / cos((α + β)/2) ≥ 1`, where `α, β ∈ (0, π/2)`
-    /// are their angles from the vertical, on either side of it (the site above both centres
-    /// and between them in x). So the site at r in the stretch from `s` is no lower than the
-    /// site at `s` plus `r − s`. A stable site also lies above both centres.
+    /// there ([`Excluded::allowed_starts`]), its discs and their frame: a `key` such that the
+    /// pair's site at any allowed radius r of the bin is no lower than `key + (r − lo)`
+    /// ([`bound`]). The site is stable throughout an allowed stretch (initial exclusions), and a
+    /// stable site rises at least as fast as the radius: r grows both distances to the centres
+    /// at the same rate, so the site moves along the bisector of the two unit vectors `u_a`,
+    /// `u_b` from the centres to it, at vertical speed `cos((α − β)/2) / cos((α + β)/2) ≥ 1`,
+    /// where `α, β ∈ (0, π/2)` are their angles from the vertical, on either side of it (the
+    /// site above both centres and between them in x). So the site at r in the stretch from `s`
+    /// is no lower than the site at `s` plus `r − s`. A stable site also lies above both
+    /// centres.
     fn key_in(
         starts: impl Iterator<Item = f64>,
         (a, b, frame): (Disc, Disc, &PairFrame),
