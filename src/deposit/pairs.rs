@@ -263,22 +263,18 @@ fn exclude_where(ex: &mut Excluded, cuts: &Radii, bad: impl Fn(f64) -> bool) {
 }
 
 /// Excluded radii of a new pair within `[r_lo, r_hi]`: where no stable site exists, or where
-/// the disc would reach more than `depth` (the overlap tolerance, ≥ 0) below the floor.
-/// `frame` is `PairFrame::new(a, b)`.
+/// the disc would reach more than `depth` (the overlap tolerance, ≥ 0) below the floor;
+/// `frame` is `PairFrame::new(a, b)` (centres one above the other, which have none, have no
+/// site at any radius and make no pair).
 pub fn initial_exclusion(
-    a: Disc,
-    b: Disc,
-    frame: Option<&PairFrame>,
+    (a, b, frame): (Disc, Disc, &PairFrame),
     r_lo: f64,
     r_hi: f64,
     depth: f64,
 ) -> Excluded {
     let mut ex = Excluded::default();
-    // Centres one above the other (no frame) have no site at any radius: every probe is bad.
     let mut splits = Radii::new(r_lo, r_hi);
-    if let Some(f) = frame {
-        splits.push(f.existence_radius());
-    }
+    splits.push(frame.existence_radius());
     stability_splits(a, b, &mut splits);
     // A stable site lies above both centres; with one at r_hi or higher, a disc of radius up
     // to r_hi there cannot reach below the floor, so the floor changes nothing.
@@ -291,7 +287,7 @@ pub fn initial_exclusion(
     // stability, away from its ends, where the two tests agree.
     let (x_lo, x_hi) = (a.x.min(b.x), a.x.max(b.x));
     exclude_where(&mut ex, &splits, |r| {
-        frame.and_then(|f| f.site(r)).is_none_or(|p| {
+        frame.site(r).is_none_or(|p| {
             !(a.y < p[1] && b.y < p[1] && x_lo < p[0] && p[0] < x_hi) || p[1] < r - depth
         })
     });
@@ -453,7 +449,10 @@ mod tests {
             depth in prop_oneof![Just(0.0), Just(2e-11), 0.0f64..1e-3],
         ) {
             prop_assume!(separate(a, b) && a.y >= a.r && b.y >= b.r);
-            let ex = initial_exclusion(a, b, PairFrame::new(a, b).as_ref(), 0.01, 0.5, depth);
+            let Some(frame) = PairFrame::new(a, b) else {
+                return Ok(());
+            };
+            let ex = initial_exclusion((a, b, &frame), 0.01, 0.5, depth);
             let mut splits = Radii::new(0.01, 0.5);
             floor_splits(a, b, depth, &mut splits);
             for i in 0..=2000 {

@@ -1196,14 +1196,7 @@ impl Potential {
             k,
             shift,
             axis,
-            excluded: pairs::initial_exclusion(
-                a,
-                b,
-                Some(&frame),
-                self.r_min,
-                self.r_max,
-                self.tol,
-            ),
+            excluded: pairs::initial_exclusion((a, b, &frame), self.r_min, self.r_max, self.tol),
         };
         let Some((first, last)) = p.excluded.allowed_range(self.r_min, self.r_max) else {
             return;
@@ -1570,7 +1563,7 @@ mod tests {
             let Some(frame) = PairFrame::new(a, b) else {
                 return Ok(());
             };
-            let mut ex = pairs::initial_exclusion(a, b, Some(&frame), r_min, r_max, 0.0);
+            let mut ex = pairs::initial_exclusion((a, b, &frame), r_min, r_max, 0.0);
             for &(x, y, r) in &blockers {
                 let c = Disc { x, y, r };
                 if !near(c, a, 0.0) && !near(c, b, 0.0) {
