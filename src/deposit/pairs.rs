@@ -39,15 +39,20 @@ impl Radii {
         if !(s > self.at[0] && s < self.at[self.n - 1]) {
             return;
         }
-        let mut i = self.n - 1;
+        // From the top down, move each cut above `s` up one place (a few moves, where a
+        // `copy_within` calls `memmove`), then put `s` under them unless it is a cut already.
+        let n = self.n;
+        let mut i = n;
         while self.at[i - 1] > s {
+            self.at[i] = self.at[i - 1];
             i -= 1;
         }
-        if self.at[i - 1] < s {
-            self.at.copy_within(i..self.n, i + 1);
-            self.at[i] = s;
-            self.n += 1;
+        if self.at[i - 1] == s {
+            self.at.copy_within(i + 1..=n, i);
+            return;
         }
+        self.at[i] = s;
+        self.n += 1;
     }
 
     /// The stretches between consecutive cuts.
@@ -387,6 +392,36 @@ mod tests {
         splits.at[..splits.n]
             .iter()
             .any(|&s| (r - s).abs() <= 2.0 * MARGIN * s.abs().max(r))
+    }
+
+    proptest! {
+        /// Cuts pushed in any order, repeats and radii outside the range among them, come out
+        /// as the sorted distinct radii strictly inside the range, between its ends.
+        #[test]
+        fn cuts_are_the_sorted_distinct_radii_inside_the_range(
+            picks in proptest::collection::vec((0usize..4, 0.0f64..1.0), 0..8),
+        ) {
+            let (lo, hi) = (0.2, 0.8);
+            let mut cuts = Radii::new(lo, hi);
+            let mut pushed: Vec<f64> = Vec::new();
+            for (kind, v) in picks {
+                let s = match kind {
+                    // A repeat of an earlier cut or of an end.
+                    0 => pushed.last().copied().unwrap_or(lo),
+                    1 => [lo, hi][usize::from(v > 0.5)],
+                    2 => f64::NAN,
+                    _ => v,
+                };
+                cuts.push(s);
+                pushed.push(s);
+            }
+            let mut want: Vec<f64> = pushed.into_iter().filter(|&s| s > lo && s < hi).collect();
+            want.sort_by(f64::total_cmp);
+            want.dedup();
+            want.insert(0, lo);
+            want.push(hi);
+            prop_assert_eq!(&cuts.at[..cuts.n], &want[..]);
+        }
     }
 
     fn separate(a: Disc, b: Disc) -> bool {

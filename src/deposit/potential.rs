@@ -368,6 +368,8 @@ struct Scratch {
     /// Front discs to check for burial, in order, and the same as a set.
     queue: Vec<u32>,
     queued: FxHashSet<u32>,
+    /// Circles a burial walk passed: id and diamond angle.
+    visited: Vec<(u32, f64)>,
     /// Discs bordering a face a burial walk found bounded.
     closed: Vec<u32>,
     /// Arcs `(start, length)` of a dilated circle covered by its neighbours, or stretches of
@@ -945,7 +947,7 @@ impl Potential {
         let (id, disc) = if da.x > db.x { (p.j, da) } else { (p.k, db) };
         let dir = [site[0] - disc.x, site[1] - disc.y];
         self.walker(r)
-            .walk(Start::Circle { id, disc, dir }, &mut Vec::new())
+            .walk(Start::Circle { id, disc, dir }, |_, _| {})
             == Reach::Outer
     }
 
@@ -1294,21 +1296,28 @@ impl Potential {
             if seen {
                 continue;
             }
-            let mut visited = Vec::new();
+            let mut visited = std::mem::take(&mut self.scratch.visited);
+            visited.clear();
             let dir = circle::undiamond(highest_inner(u, v));
-            match self
+            let reach = self
                 .walker(r)
-                .walk(Start::Circle { id: m, disc, dir }, &mut visited)
-            {
+                .walk(Start::Circle { id: m, disc, dir }, |id, t| {
+                    visited.push((id, t))
+                });
+            match reach {
                 Reach::Outer if every_arc => outer = true,
-                Reach::Outer => return false,
+                Reach::Outer => {
+                    self.scratch.visited = visited;
+                    return false;
+                }
                 Reach::Pocket | Reach::Tunnel | Reach::Known => {
-                    for (id, th) in visited {
+                    for &(id, th) in &visited {
                         self.bounded.entry(id).or_default().push(th);
                         closed.push(id);
                     }
                 }
             }
+            self.scratch.visited = visited;
         }
         !outer
     }

@@ -180,10 +180,10 @@ impl<'a> Walker<'a> {
         best
     }
 
-    /// Walk the boundary from `start`; each circle passed is appended to `visited` as its id
-    /// and the diamond angle of the middle of the stretch walked on it.
-    pub fn walk(&self, start: Start, visited: &mut Vec<(u32, f64)>) -> Reach {
-        self.walk_in(start, |id, t| visited.push((id, t)), |_, _| {})
+    /// Walk the boundary from `start`; `visit(id, t)` for each circle passed, with its id and
+    /// the diamond angle of the middle of the stretch walked on it.
+    pub fn walk(&self, start: Start, visit: impl FnMut(u32, f64)) -> Reach {
+        self.walk_in(start, visit, |_, _| {})
     }
 
     /// [`Walker::walk`] recording no circles, returning instead an abscissa range `[x0, x1]`
@@ -371,16 +371,13 @@ mod tests {
         ];
         let g = grid(&discs, 100.0);
         let w = Walker::new(&g, 100.0, 0.01, 0.5);
-        assert_eq!(
-            w.walk(Start::Floor { x: 10.0 }, &mut Vec::new()),
-            Reach::Outer
-        );
+        assert_eq!(w.walk(Start::Floor { x: 10.0 }, |_, _| {}), Reach::Outer);
         let start = Start::Circle {
             id: 0,
             disc: discs[0],
             dir: [-1.0, 1.0],
         };
-        assert_eq!(w.walk(start, &mut Vec::new()), Reach::Outer);
+        assert_eq!(w.walk(start, |_, _| {}), Reach::Outer);
         assert!(w.free_up([50.0, 1.01], Some((0, discs[0]))));
         assert!(!w.free_up([50.0, 0.2], None));
     }
@@ -406,7 +403,10 @@ mod tests {
         let w = Walker::new(&g, 100.0, r, 0.5);
         let x0 = discs[0].x + circle::floor_exclusion(discs[0], r).unwrap();
         let mut visited = Vec::new();
-        assert_eq!(w.walk(Start::Floor { x: x0 }, &mut visited), Reach::Pocket);
+        assert_eq!(
+            w.walk(Start::Floor { x: x0 }, |id, t| visited.push((id, t))),
+            Reach::Pocket
+        );
         assert!(visited.len() <= 4, "{visited:?}");
     }
 
@@ -434,7 +434,10 @@ mod tests {
             dir: [cx - discs[i].x, cy - discs[i].y],
         };
         let mut visited = Vec::new();
-        assert_eq!(w.walk(inside(0), &mut visited), Reach::Pocket);
+        assert_eq!(
+            w.walk(inside(0), |id, t| visited.push((id, t))),
+            Reach::Pocket
+        );
         // Every disc of the ring once, then the start's own disc again.
         assert_eq!(visited.len(), 9, "{visited:?}");
         let mut bounded = Bounded::default();
@@ -442,7 +445,7 @@ mod tests {
         bounded.insert(id, vec![th]);
         let w = w.with_bounded(&bounded);
         let mut again = Vec::new();
-        assert_eq!(w.walk(inside(2), &mut again), Reach::Known);
+        assert_eq!(w.walk(inside(2), |id, t| again.push((id, t))), Reach::Known);
         assert!(again.len() <= 3, "{again:?}");
         assert_eq!(again.last().map(|v| v.0), Some(4));
         let top = Start::Circle {
@@ -450,12 +453,12 @@ mod tests {
             disc: discs[2],
             dir: [0.0, 1.0],
         };
-        assert_eq!(w.walk(top, &mut Vec::new()), Reach::Outer);
+        assert_eq!(w.walk(top, |_, _| {}), Reach::Outer);
         let outside = Start::Circle {
             id: 4,
             disc: discs[4],
             dir: [-1.0, 0.0],
         };
-        assert_eq!(w.walk(outside, &mut Vec::new()), Reach::Outer);
+        assert_eq!(w.walk(outside, |_, _| {}), Reach::Outer);
     }
 }
