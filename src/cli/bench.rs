@@ -65,6 +65,23 @@ pub fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// The instruction-set extensions this binary was compiled to use, of those that change the
+/// engines' code (`-C target-cpu`; `.cargo/config.toml` sets x86-64-v2), so that a figure names
+/// the build that gave it. Empty off x86-64.
+pub fn built_for() -> Vec<&'static str> {
+    [
+        ("sse4.2", cfg!(target_feature = "sse4.2")),
+        ("popcnt", cfg!(target_feature = "popcnt")),
+        ("avx2", cfg!(target_feature = "avx2")),
+        ("fma", cfg!(target_feature = "fma")),
+        ("bmi2", cfg!(target_feature = "bmi2")),
+        ("avx512f", cfg!(target_feature = "avx512f")),
+    ]
+    .into_iter()
+    .filter_map(|(name, on)| on.then_some(name))
+    .collect()
+}
+
 /// Run the benchmark and print one line per run and a summary (also as JSON).
 pub fn run(args: Args) -> anyhow::Result<()> {
     if args.repeat == 0 {
@@ -112,11 +129,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "describe_median_s": (!describe_times.is_empty()).then(|| median(&mut describe_times)),
         "peak_rss_growth_bytes": peak,
         "bytes_per_disc": peak as f64 / n.max(1) as f64,
+        "arch": std::env::consts::ARCH, "target_features": built_for(),
     });
     println!(
-        "median {med:.3} s, {:.0} discs/s, peak memory growth {:.0} bytes/disc",
+        "median {med:.3} s, {:.0} discs/s, peak memory growth {:.0} bytes/disc ({} build: {})",
         n as f64 / med,
-        peak as f64 / n.max(1) as f64
+        peak as f64 / n.max(1) as f64,
+        std::env::consts::ARCH,
+        built_for().join(" ")
     );
     println!("{summary}");
     Ok(())
