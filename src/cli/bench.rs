@@ -68,7 +68,7 @@ pub fn median(v: &mut [f64]) -> f64 {
 /// The instruction-set extensions this binary was compiled to use, of those that change the
 /// engines' code (`-C target-cpu`; `.cargo/config.toml` sets x86-64-v2), so that a figure names
 /// the build that gave it. Empty off x86-64.
-pub fn built_for() -> Vec<&'static str> {
+fn built_for() -> Vec<&'static str> {
     [
         ("sse4.2", cfg!(target_feature = "sse4.2")),
         ("popcnt", cfg!(target_feature = "popcnt")),
@@ -121,6 +121,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let peak = peak_rss().saturating_sub(rss0);
     let med = median(&mut times);
+    let features = built_for();
     let summary = serde_json::json!({
         "protocol": base.protocol,
         "span": base.psd.span, "a": base.psd.a, "b": base.psd.b,
@@ -129,14 +130,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "describe_median_s": (!describe_times.is_empty()).then(|| median(&mut describe_times)),
         "peak_rss_growth_bytes": peak,
         "bytes_per_disc": peak as f64 / n.max(1) as f64,
-        "arch": std::env::consts::ARCH, "target_features": built_for(),
+        "arch": std::env::consts::ARCH, "target_features": features,
     });
     println!(
         "median {med:.3} s, {:.0} discs/s, peak memory growth {:.0} bytes/disc ({} build: {})",
         n as f64 / med,
         peak as f64 / n.max(1) as f64,
         std::env::consts::ARCH,
-        built_for().join(" ")
+        features.join(" ")
     );
     println!("{summary}");
     Ok(())

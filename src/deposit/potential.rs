@@ -1304,20 +1304,18 @@ impl Potential {
                 .walk(Start::Circle { id: m, disc, dir }, |id, t| {
                     visited.push((id, t))
                 });
-            match reach {
-                Reach::Outer if every_arc => outer = true,
-                Reach::Outer => {
-                    self.scratch.visited = visited;
-                    return false;
-                }
-                Reach::Pocket | Reach::Tunnel | Reach::Known => {
-                    for &(id, th) in &visited {
-                        self.bounded.entry(id).or_default().push(th);
-                        closed.push(id);
-                    }
+            if reach != Reach::Outer {
+                for &(id, th) in &visited {
+                    self.bounded.entry(id).or_default().push(th);
+                    closed.push(id);
                 }
             }
             self.scratch.visited = visited;
+            match reach {
+                Reach::Outer if every_arc => outer = true,
+                Reach::Outer => return false,
+                Reach::Pocket | Reach::Tunnel | Reach::Known => {}
+            }
         }
         !outer
     }
