@@ -44,7 +44,8 @@
 //!   stable site found, once the next bound exceeds its height; the search stops at the first
 //!   reachable one. A blocker found on the way is
 //!   turned into an excluded radius interval for that pair, and so is an unreachable site (up
-//!   to the pair's first blocker above it: `Potential::exclude_unreachable`).
+//!   to the pair's first blocker above it: `Potential::exclude_unreachable`); a pair left no
+//!   radius dies at once, so its entries in other bins go stale.
 
 use super::circle::{self, PairAxis, PairFrame, TOP};
 use super::floor;
@@ -385,6 +386,8 @@ enum Outcome {
     Keep,
     /// Not valid now; its exclusions grew: file the entry again ([`Potential::file`]).
     Refile,
+    /// Its exclusions left it no radius: the pair died.
+    Dead,
 }
 
 /// Whether diamond angle `th` lies on the arc from `u` counter-clockwise to `v` (diamond
@@ -481,10 +484,11 @@ pub struct Potential {
     pairs: Vec<Pair>,
     /// Generation of each pair slot, bumped when its pair dies: a queue entry of another
     /// generation is stale. Kept apart from the pairs so that discarding stale entries reads
-    /// 2 bytes per slot, not a whole pair. Pairs die only when a disc leaves the front, after
-    /// the placement's new pairs are made, so a slot dies at most once per placement, and
-    /// stale entries are purged at least every [`PURGE_MAX`] placements: 16 bits never wrap
-    /// round to a stale entry's generation.
+    /// 2 bytes per slot, not a whole pair. Pairs die when their exclusions leave them no
+    /// radius (in a search, before the placement's new pairs are made) and when a disc leaves
+    /// the front (after), so a slot dies at most twice per placement, and stale entries are
+    /// purged at least every [`PURGE_MAX`] placements: 16 bits never wrap round to a stale
+    /// entry's generation.
     gens: Vec<u16>,
     free_slots: Vec<u32>,
     /// Placements since the last purge.
@@ -934,6 +938,9 @@ impl Potential {
             let (r_lo, r_hi) = (self.r_min, self.r_max);
             let p = &mut self.pairs[slot as usize];
             pairs::exclude_blocker(&mut p.excluded, (da, db, &frame), e.disc, r_lo, r_hi);
+            if self.kill_if_excluded(slot) {
+                return Outcome::Dead;
+            }
             return Outcome::Refile;
         }
         Outcome::Site(site)
@@ -989,6 +996,7 @@ impl Potential {
             let end = excluded.through_next_excluded(r);
             excluded.add(r, end);
         }
+        self.kill_if_excluded(slot);
     }
 
     /// Where pair `slot`'s entry goes in bin `b`: the smallest part holding all of its allowed
@@ -1106,6 +1114,7 @@ impl Potential {
                     kept.push((i, top));
                 }
                 Outcome::Keep => kept.push((i, top)),
+                Outcome::Dead => {}
                 Outcome::Refile => {
                     if let Some((j, key, ver)) = self.file(top.slot, b) {
                         if j == i && key <= top.key {
@@ -1141,13 +1150,34 @@ impl Potential {
         let mut list = std::mem::take(&mut self.lists[l as usize]);
         for (slot, gen) in list.drain(..) {
             if self.gens[slot as usize] == gen {
-                self.gens[slot as usize] = gen.wrapping_add(1);
-                self.pairs[slot as usize].excluded = Excluded::default();
-                self.free_slots.push(slot);
+                self.kill(slot);
             }
         }
         self.lists[l as usize] = list;
         self.free_lists.push(l);
+    }
+
+    /// Pair `slot` dies: its queue entries go stale and the slot is free.
+    fn kill(&mut self, slot: u32) {
+        let gen = &mut self.gens[slot as usize];
+        *gen = gen.wrapping_add(1);
+        self.pairs[slot as usize].excluded = Excluded::default();
+        self.free_slots.push(slot);
+    }
+
+    /// Whether pair `slot` has no allowed radius left in the sample's range: it can never
+    /// hold a disc, so it is killed (its entries in the other bins would each be popped and
+    /// filed to nothing: 13 % of the pops at 10^5 discs, s = 0.97). A dead slot holds no
+    /// exclusion, so it is never killed twice.
+    fn kill_if_excluded(&mut self, slot: u32) -> bool {
+        let none = self.pairs[slot as usize]
+            .excluded
+            .allowed_range(self.r_min, self.r_max)
+            .is_none();
+        if none {
+            self.kill(slot);
+        }
+        none
     }
 
     /// Record a placed disc: front, new pairs, burials.
@@ -1461,9 +1491,10 @@ mod tests {
         assert!(purges > 2, "{purges} purges");
     }
 
-    /// Every pair whose slot is in use has both discs in the front, and every list of a front
-    /// disc holds its pairs in use (fails when a disc leaves the front with a pair still
-    /// live, or when a list drops a live pair).
+    /// Every pair whose slot is in use has both discs in the front and an allowed radius, every
+    /// list of a front disc holds its pairs in use, and no slot is free twice (fails when a
+    /// disc leaves the front with a pair still live, when a list drops a live pair, or when a
+    /// pair excluded at every radius lives on).
     #[test]
     fn pairs_die_with_their_discs() {
         let mut p = Potential::new(6.0, 0.02, 0.1);
@@ -1472,10 +1503,15 @@ mod tests {
             let r = 0.02 + 0.08 * rng::uniform(&mut rng) * rng::uniform(&mut rng);
             p.place(r, &mut rng);
             let free: HashSet<u32> = p.free_slots.iter().copied().collect();
+            assert_eq!(free.len(), p.free_slots.len(), "a slot free twice");
             for (s, pair) in p.pairs.iter().enumerate() {
                 if free.contains(&(s as u32)) {
                     continue;
                 }
+                assert!(
+                    pair.excluded.allowed_range(p.r_min, p.r_max).is_some(),
+                    "pair {s} lives with no allowed radius"
+                );
                 for m in [pair.j, pair.k] {
                     assert!(p.in_front(m), "pair {s} has disc {m} out of the front");
                     let list = &p.lists[p.links[m as usize] as usize];
