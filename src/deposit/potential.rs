@@ -1075,15 +1075,15 @@ impl Potential {
         let mut kept = std::mem::take(&mut self.scratch.kept);
         let mut raised = std::mem::take(&mut self.scratch.raised);
         let mut best: Option<([f64; 2], u32)> = None;
+        // The smallest entry of each part holding r with its bound at r, updated as it pops.
+        let head = |part: &Part| part.peek().map(|e| (bound(e.key, r, part.lo), e));
+        let mut heads = path.map(|i| head(&self.bins[b].parts[i]));
         loop {
             // The entry with the lowest bound at r among the parts holding r.
-            let bin = &self.bins[b];
-            let next = path
+            let next = heads
                 .iter()
-                .filter_map(|&i| {
-                    let part = &bin.parts[i];
-                    part.peek().map(|e| (bound(e.key, r, part.lo), i, e))
-                })
+                .enumerate()
+                .filter_map(|(level, h)| h.map(|(low, e)| (low, level, e)))
                 .min_by(|x, y| x.0.total_cmp(&y.0));
             if let Some(&(site, _, slot)) = found.first() {
                 if next.is_none_or(|(low, _, _)| low > site[1]) {
@@ -1096,10 +1096,13 @@ impl Potential {
                     continue;
                 }
             }
-            let Some((_, i, top)) = next else {
+            let Some((_, level, top)) = next else {
                 break;
             };
-            self.bins[b].parts[i].pop(top);
+            let i = path[level];
+            let part = &mut self.bins[b].parts[i];
+            part.pop(top);
+            heads[level] = head(part);
             if self.gens[top.slot as usize] != top.gen {
                 continue;
             }
