@@ -35,6 +35,9 @@ impl Radii {
     }
 
     /// Cut at `s` if it lies strictly inside the range (a NaN never does) and is not a cut yet.
+    /// Always inlined: it runs about six times per new pair, and as a call it cost 2 % of the
+    /// potential engine's instructions more (s = 0.97, 3·10^4 discs).
+    #[inline(always)]
     fn push(&mut self, s: f64) {
         if !(s > self.at[0] && s < self.at[self.n - 1]) {
             return;
