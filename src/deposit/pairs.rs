@@ -275,7 +275,9 @@ fn exclude_where(ex: &mut Excluded, cuts: &Radii, bad: impl Fn(f64) -> bool) {
 /// Excluded radii of a new pair within `[r_lo, r_hi]`: where no stable site exists, or where
 /// the disc would reach more than `depth` (the overlap tolerance, ≥ 0) below the floor;
 /// `frame` is `PairFrame::new(a, b)` (centres one above the other, which have none, have no
-/// site at any radius and make no pair).
+/// site at any radius and make no pair). Always inlined into its one caller, the making of a
+/// pair (0.3 % fewer instructions; `exclude_blocker`, with two callers, ran 0.7 % more so).
+#[inline(always)]
 pub fn initial_exclusion(
     (a, b, frame): (Disc, Disc, &PairFrame),
     r_lo: f64,
