@@ -6,11 +6,20 @@
 /// in `[0, period)`, sorted by `from`; a gap across the periodic edge has `to > period`. One gap
 /// `(0, period)` when nothing is covered.
 pub fn circle_gaps(covered: &mut Vec<(f64, f64)>, period: f64) -> Vec<(f64, f64)> {
+    let mut gaps = Vec::with_capacity(covered.len() + 1);
+    circle_gaps_into(covered, period, &mut gaps);
+    gaps
+}
+
+/// [`circle_gaps`] into `gaps` (cleared first), so that a caller can keep one list for many
+/// circles.
+pub fn circle_gaps_into(covered: &mut Vec<(f64, f64)>, period: f64, gaps: &mut Vec<(f64, f64)>) {
+    gaps.clear();
     let n = covered.len();
     for i in 0..n {
         let (s, l) = covered[i];
         if l >= period {
-            return Vec::new();
+            return;
         }
         let s = crate::geometry::rem_period(s, period);
         covered[i] = (s, l);
@@ -20,7 +29,6 @@ pub fn circle_gaps(covered: &mut Vec<(f64, f64)>, period: f64) -> Vec<(f64, f64)
         }
     }
     sort_by_start(covered, period);
-    let mut gaps = Vec::with_capacity(covered.len() + 1);
     let mut end = 0.0;
     for &(s, l) in covered.iter() {
         if s > end {
@@ -37,7 +45,6 @@ pub fn circle_gaps(covered: &mut Vec<(f64, f64)>, period: f64) -> Vec<(f64, f64)
         let last = gaps.len() - 1;
         gaps[last].1 = period + first.1;
     }
-    gaps
 }
 
 /// Fewest arcs for which [`sort_by_start`] buckets them (below, one comparison sort is cheaper).
@@ -89,10 +96,10 @@ fn sort_by_start(arcs: &mut Vec<(f64, f64)>, period: f64) {
     *arcs = sorted;
 }
 
-/// [`circle_gaps`] of arcs given as diamond angles (period 4, see
+/// [`circle_gaps_into`] of arcs given as diamond angles (period 4, see
 /// [`super::circle::diamond`]).
-pub fn arc_gaps(covered: &mut Vec<(f64, f64)>) -> Vec<(f64, f64)> {
-    circle_gaps(covered, 4.0)
+pub fn arc_gaps(covered: &mut Vec<(f64, f64)>, gaps: &mut Vec<(f64, f64)>) {
+    circle_gaps_into(covered, 4.0, gaps)
 }
 
 /// The stretches `(from, to)` of `stretches` (`from` in `[0, period)`, `to ≤ from + period`,
@@ -187,6 +194,12 @@ mod tests {
             circle_gaps(&mut across, 10.0),
             vec![(3.0, 5.0), (6.0, 12.0)]
         );
+        // A list kept from an earlier circle is cleared, also when nothing is left free.
+        let mut kept = vec![(7.0, 8.0)];
+        circle_gaps_into(&mut vec![(4.0, 1.0)], 10.0, &mut kept);
+        assert_eq!(kept, vec![(5.0, 14.0)]);
+        circle_gaps_into(&mut vec![(0.0, 10.0)], 10.0, &mut kept);
+        assert!(kept.is_empty());
     }
 
     proptest! {

@@ -376,6 +376,8 @@ struct Scratch {
     /// Arcs `(start, length)` of a dilated circle covered by its neighbours, or stretches of
     /// the floor line covered by the front.
     covered: Vec<(f64, f64)>,
+    /// The free arcs of a dilated circle that a burial check walks from.
+    arcs: Vec<(f64, f64)>,
 }
 
 /// What testing a pair at one radius found.
@@ -1314,7 +1316,8 @@ impl Potential {
             covered.extend(circle::covered_diamond(c, big, o, e.disc.r + r));
         });
         covered.extend(circle::floor_covered_diamond(c, big, r));
-        let mut arcs = floor::arc_gaps(&mut covered);
+        let mut arcs = std::mem::take(&mut self.scratch.arcs);
+        floor::arc_gaps(&mut covered, &mut arcs);
         self.scratch.covered = covered;
         // Points now covered stay covered: forget them.
         if let Some(known) = self.bounded.get_mut(&m) {
@@ -1323,7 +1326,7 @@ impl Potential {
         // Upper arcs first: they are the likely ones to face the open top, and a walk from an
         // arc under the bed may go once around a tunnel before it can say so.
         arcs.sort_by(|a, b| height(0.5 * (b.0 + b.1)).total_cmp(&height(0.5 * (a.0 + a.1))));
-        for (u, v) in arcs {
+        for &(u, v) in &arcs {
             let seen = self
                 .bounded
                 .get(&m)
@@ -1346,12 +1349,14 @@ impl Potential {
                 }
             }
             self.scratch.visited = visited;
-            match reach {
-                Reach::Outer if every_arc => outer = true,
-                Reach::Outer => return false,
-                Reach::Pocket | Reach::Tunnel | Reach::Known => {}
+            if reach == Reach::Outer {
+                outer = true;
+                if !every_arc {
+                    break;
+                }
             }
         }
+        self.scratch.arcs = arcs;
         !outer
     }
 
