@@ -378,6 +378,8 @@ struct Scratch {
     covered: Vec<(f64, f64)>,
     /// The free arcs of a dilated circle that a burial check walks from.
     arcs: Vec<(f64, f64)>,
+    /// Front discs that may block a pair found unreachable.
+    blockers: Vec<Disc>,
 }
 
 /// What testing a pair at one radius found.
@@ -973,7 +975,8 @@ impl Potential {
         let p = &self.pairs[slot as usize];
         let (da, db, frame) = self.pair_frame(p);
         let (ja, kb, gap) = (p.j, p.k, 2.0 * self.r_max);
-        let mut blockers = Vec::new();
+        let mut blockers = std::mem::take(&mut self.scratch.blockers);
+        blockers.clear();
         self.front.for_each_rect(
             [da.x.min(db.x), da.x.max(db.x)],
             [da.y.min(db.y), da.y.max(db.y)],
@@ -989,9 +992,10 @@ impl Potential {
         );
         let (r_lo, r_hi) = (self.r_min, self.r_max);
         let excluded = &mut self.pairs[slot as usize].excluded;
-        for c in blockers {
+        for &c in &blockers {
             pairs::exclude_blocker(excluded, (da, db, &frame), c, r_lo, r_hi);
         }
+        self.scratch.blockers = blockers;
         // A front disc within the overlap tolerance of the site at r leaves r excluded: the
         // path of sites would start inside it, so nothing more is claimed.
         if !excluded.contains(r) {
@@ -1321,7 +1325,7 @@ impl Potential {
         self.scratch.covered = covered;
         // Points now covered stay covered: forget them.
         if let Some(known) = self.bounded.get_mut(&m) {
-            known.retain(|&th| arcs.iter().any(|&(u, v)| in_arc(th, u, v)));
+            known.retain(|&mut th| arcs.iter().any(|&(u, v)| in_arc(th, u, v)));
         }
         // Upper arcs first: they are the likely ones to face the open top, and a walk from an
         // arc under the bed may go once around a tunnel before it can say so.

@@ -23,6 +23,7 @@ use super::circle::{self, Turn};
 use super::grid::{Entry, Grid};
 use crate::geometry::Disc;
 use rustc_hash::FxHashMap;
+use smallvec::SmallVec;
 
 /// Which face of free space a boundary point belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,8 +41,8 @@ pub enum Reach {
 
 /// Diamond angles ([`circle::diamond`]) on discs' dilated circles at the smallest radius, by
 /// disc id, known to lie on bounded faces (a fast non-cryptographic hash of the id: looked up
-/// at every walk step).
-pub type Bounded = FxHashMap<u32, Vec<f64>>;
+/// at every walk step; two angles kept inline, as most discs have no more).
+pub type Bounded = FxHashMap<u32, SmallVec<[f64; 2]>>;
 
 /// A point on the boundary of free space where a walk starts.
 #[derive(Clone, Copy, Debug)]
@@ -442,7 +443,7 @@ mod tests {
         assert_eq!(visited.len(), 9, "{visited:?}");
         let mut bounded = Bounded::default();
         let (id, th) = visited.iter().copied().find(|&(id, _)| id == 4).unwrap();
-        bounded.insert(id, vec![th]);
+        bounded.insert(id, smallvec::smallvec![th]);
         let w = w.with_bounded(&bounded);
         let mut again = Vec::new();
         assert_eq!(w.walk(inside(2), |id, t| again.push((id, t))), Reach::Known);
