@@ -98,8 +98,10 @@ const DEAD_SCAN: usize = 8;
 /// Fewest placements between two purges of dead queue entries. A purge reads every entry, so
 /// one also waits until the entries pushed since the last one number half of those it left
 /// (its cost is then paid by those pushes, whatever the front's size), but no longer than
-/// [`PURGE_MAX`] placements.
-const PURGE_EVERY: usize = 256;
+/// [`PURGE_MAX`] placements. Of 128, 256, 512 and 1024 (with dead pairs killed at once), 512
+/// ran the fewest instructions at L = 400 d_max (10^5 discs, 2.4 % fewer than 256) and within
+/// 0.06 % of the fewest (1024) at L = 100 (s = 0.97, 3·10^4 discs; `docs/speed-history.md`).
+const PURGE_EVERY: usize = 512;
 /// Most placements between two purges.
 const PURGE_MAX: usize = 16_384;
 
