@@ -68,8 +68,10 @@ const BIN_RATIO: f64 = 1.25;
 /// Most search bins.
 const MAX_BINS: usize = 64;
 /// Times a bin's radius range is halved (in log radius) into parts: a bin is a binary tree of
-/// `2^(PART_LEVELS+1) − 1` parts, the bin itself at the root.
-const PART_LEVELS: u32 = 5;
+/// `2^(PART_LEVELS+1) − 1` parts, the bin itself at the root. Four levels ran 0.5 % fewer
+/// instructions than five at L = 100, 200 and 400 d_max and the same at L = 1000 (s = 0.97,
+/// after the twenty-third session's changes; `docs/speed-history.md`).
+const PART_LEVELS: u32 = 4;
 /// How many floor abscissae are drawn uniformly over a box of width `width` for one disc
 /// (largest radius `r_max`), each taken if it is free and reachable, before the free
 /// reachable floor is enumerated and drawn from by its length ([`floor::pick`], with one draw
