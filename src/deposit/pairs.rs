@@ -35,8 +35,9 @@ impl Radii {
     }
 
     /// Cut at `s` if it lies strictly inside the range (a NaN never does) and is not a cut yet.
-    /// Always inlined: it runs about six times per new pair, and as a call it cost 2 % of the
-    /// potential engine's instructions more (s = 0.97, 3·10^4 discs).
+    /// Always inlined: it ran 3.6·10^6 times at 3·10^4 discs (four to six cuts per pair made or
+    /// turned away, up to three per blocker), and as a call it cost 2 % of the potential
+    /// engine's instructions more (s = 0.97).
     #[inline(always)]
     fn push(&mut self, s: f64) {
         if !(s > self.at[0] && s < self.at[self.n - 1]) {

@@ -204,6 +204,14 @@ struct Pair {
 
 const _: () = assert!(std::mem::size_of::<Pair>() == 128);
 
+impl Pair {
+    /// The pair's discs and their frame.
+    fn frame(&self) -> (Disc, Disc, PairFrame) {
+        let [a, b] = self.discs;
+        (a, b, PairFrame::with_axis(a, b, self.axis))
+    }
+}
+
 /// A kept enumeration of the whole floor ([`Potential::floor_open`]). Every floor point free
 /// and reachable now or later for a disc as large or larger lies in one of its stretches (free
 /// reachable floor only shrinks with the radius and with time), so an enumeration for such a
@@ -607,12 +615,6 @@ impl Potential {
         (a, b)
     }
 
-    /// Pair `p`'s discs and their frame.
-    fn pair_frame(&self, p: &Pair) -> (Disc, Disc, PairFrame) {
-        let [a, b] = p.discs;
-        (a, b, PairFrame::with_axis(a, b, p.axis))
-    }
-
     /// Place a disc of radius `r`; `rng` is drawn from only for a floor position.
     pub fn place(&mut self, r: f64, rng: &mut PackRng) -> Option<Placement> {
         let placed = self
@@ -932,7 +934,7 @@ impl Potential {
             }
             return Outcome::Refile;
         }
-        let (da, db, frame) = self.pair_frame(p);
+        let (da, db, frame) = p.frame();
         let Some(site) = frame.site(r) else {
             return Outcome::Keep;
         };
@@ -987,7 +989,7 @@ impl Potential {
     /// meets the pair (18 times per pocket on average at 10^5 discs, s = 0.97).
     fn exclude_unreachable(&mut self, slot: u32, r: f64) {
         let p = &self.pairs[slot as usize];
-        let (da, db, frame) = self.pair_frame(p);
+        let (da, db, frame) = p.frame();
         let (ja, kb, gap) = (p.j, p.k, 2.0 * self.r_max);
         let mut blockers = std::mem::take(&mut self.scratch.blockers);
         blockers.clear();
@@ -1033,7 +1035,7 @@ impl Potential {
         let part = &bin.parts[i];
         // The part holds [first, last], and every radius of the bin outside it is excluded.
         let starts = p.excluded.allowed_starts((first, last));
-        let (a, c, frame) = self.pair_frame(p);
+        let (a, c, frame) = p.frame();
         let key = Self::key_in(starts, (a, c, &frame), part.lo, part.hi)?;
         Some((i as u8, key, p.excluded.version()))
     }
