@@ -157,36 +157,57 @@ impl CoverGrid {
             let Link { id, next, flags } = self.links[link as usize];
             link = next;
             if flags & need == need {
-                // The listing's unwrapped column is col − L, col or col + L (never both flags).
-                let lap =
-                    lap + i64::from(flags & WRAP_LEFT != 0) - i64::from(flags & WRAP_RIGHT != 0);
-                let disc = self.discs[id as usize];
                 f(Entry {
                     id,
-                    disc: Disc {
-                        x: disc.x + lap as f64 * self.width,
-                        ..disc
-                    },
+                    disc: self.image(id, lap, flags),
                 });
             }
         }
     }
 
-    /// Call `f` once for every image whose bounding square meets the rectangle `x × y` (and
-    /// possibly a few that only come near it: callers test exact distances).
-    pub fn for_each_in_rect(&self, x: [f64; 2], y: [f64; 2], mut f: impl FnMut(Entry)) {
+    /// The image of disc `id` listed with `flags` in a column seen from lap `lap`.
+    fn image(&self, id: u32, lap: i64, flags: u8) -> Disc {
+        // The listing's unwrapped column is col − L, col or col + L (never both flags).
+        let lap = lap + i64::from(flags & WRAP_LEFT != 0) - i64::from(flags & WRAP_RIGHT != 0);
+        let disc = self.discs[id as usize];
+        Disc {
+            x: disc.x + lap as f64 * self.width,
+            ..disc
+        }
+    }
+
+    /// Replace the contents of `out` with every image whose bounding square meets the
+    /// rectangle `x × y` (edges included, up to rounding), each once: row by row from the bottom, cells left
+    /// to right, newest listing first. Branch-free per listing (whether it is kept is not
+    /// predictable): each is written to the end of `out`, and the tests decide only whether
+    /// that slot stays.
+    pub fn images_in_rect(&self, x: [f64; 2], y: [f64; 2], out: &mut Vec<Entry>) {
+        out.clear();
         let p1 = self.row(y[1]).min(self.rows - 1);
         if y[1] < 0.0 || p1 < 0 {
             return;
         }
         let p0 = self.row(y[0]);
+        let mid = [0.5 * (x[0] + x[1]), 0.5 * (y[0] + y[1])];
+        let half = [0.5 * (x[1] - x[0]), 0.5 * (y[1] - y[0])];
         let columns = self.columns(self.col(x[0]), self.col(x[1]));
         for row in p0..p1 + 1 {
             // Report each image in the first cell of the query that lists it.
             let need_row = if row == p0 { 0 } else { FIRST_ROW };
-            for (i, c) in columns.clone().enumerate() {
+            for (i, (col, lap)) in columns.clone().enumerate() {
                 let need = need_row | if i == 0 { 0 } else { FIRST_COL };
-                self.visit(row, c, need, &mut f);
+                let mut link = self.head[(row * self.ncols + col) as usize];
+                while link != NIL {
+                    let Link { id, next, flags } = self.links[link as usize];
+                    link = next;
+                    let disc = self.image(id, lap, flags);
+                    let keep = (flags & need == need)
+                        & ((disc.x - mid[0]).abs() <= disc.r + half[0])
+                        & ((disc.y - mid[1]).abs() <= disc.r + half[1]);
+                    let n = out.len();
+                    out.push(Entry { id, disc });
+                    out.truncate(n + usize::from(keep));
+                }
             }
         }
     }
@@ -236,8 +257,9 @@ mod tests {
     }
 
     fn ids_in(g: &CoverGrid, x: [f64; 2], y: [f64; 2]) -> Vec<(u32, f64)> {
-        let mut v = Vec::new();
-        g.for_each_in_rect(x, y, |e| v.push((e.id, e.disc.x)));
+        let mut found = Vec::new();
+        g.images_in_rect(x, y, &mut found);
+        let mut v: Vec<(u32, f64)> = found.iter().map(|e| (e.id, e.disc.x)).collect();
         v.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
         v
     }
@@ -271,7 +293,7 @@ mod tests {
     fn narrow_box_reports_every_image() {
         let mut g = CoverGrid::new(2.0, 0.5, &[]);
         g.insert(disc(0.5, 0.5, 0.5));
-        let xs: Vec<f64> = ids_in(&g, [-0.9, 2.9], [0.5, 0.5])
+        let xs: Vec<f64> = ids_in(&g, [-1.1, 2.9], [0.5, 0.5])
             .into_iter()
             .map(|e| e.1)
             .collect();

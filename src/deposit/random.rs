@@ -305,29 +305,21 @@ impl RandomFall {
                 _ => (end, reach),
             };
             let b = chunk_box(c, big, u, v);
-            let seen = &mut self.seen;
-            seen.clear();
             let (xs, ys) = ([b[0] - m, b[1] + m], [b[2] - m, b[3] + m]);
-            self.grid.for_each_in_rect(xs, ys, |e| {
-                // The grid lists a disc in every cell its bounding square meets: one whose
-                // square misses the rectangle touches no point of the arc.
-                let d = e.disc;
-                if d.x + d.r < xs[0] || d.x - d.r > xs[1] || d.y + d.r < ys[0] || d.y - d.r > ys[1]
-                {
-                    return;
-                }
-                seen.push(e);
+            // A disc whose bounding square misses the rectangle touches no point of the arc.
+            self.grid.images_in_rect(xs, ys, &mut self.seen);
+            for &e in &self.seen {
                 if e.same_image(&on) {
-                    return;
+                    continue;
                 }
                 let (o, big_o) = ([e.disc.x, e.disc.y], e.disc.r + r);
                 if let Some([nx, ny, len, t]) = plane {
                     if nx * (o[0] - c[0]) + ny * (o[1] - c[1]) + big_o * len < t {
-                        return;
+                        continue;
                     }
                 }
                 let Some(w) = circle::entry_direction(c, big, o, big_o, turn) else {
-                    return;
+                    continue;
                 };
                 // An entry just behind the start is one the disc already touches (exact
                 // contacts of equal discs land on such ties): it blocks the roll at once.
@@ -339,7 +331,7 @@ impl RandomFall {
                     (best, best_dir, hit) = (ps, w, Some(e));
                     plane = chord_to(w, ps);
                 }
-            });
+            }
             if s1 >= reach || (hit.is_some() && best <= s1) {
                 break;
             }
