@@ -26,8 +26,11 @@ use std::f64::consts::FRAC_PI_8;
 /// Most fall/roll steps for one disc before it is left where it is.
 const MAX_STEPS: usize = 10_000;
 
-/// Cell width of the cover grid in root-mean-square diameters: about one disc per cell.
-const CELL_PER_RMS_DIAMETER: f64 = 1.0;
+/// Cell width of the cover grid in root-mean-square diameters. Wider cells mean fewer cells
+/// per query (each cell's chain end is a mispredicted branch) but more listings to test;
+/// 1.4–1.7 was the flat optimum of both counts (s = 0.97 and 0.5, 10^5 discs), 1.0 cost 2.5 %
+/// more instructions and 13 % more mispredicted branches.
+const CELL_PER_RMS_DIAMETER: f64 = 1.5;
 
 /// Arc length, in cells, of each chunk of a roll searched at once.
 const CHUNK_CELLS: f64 = 2.0;
