@@ -39,7 +39,10 @@ pub struct PairAxis {
 
 /// Discs `a`, `b`, the left one first, and the vector from its centre to the other's.
 fn left_first(a: Disc, b: Disc) -> (Disc, Disc, [f64; 2]) {
-    let (a, b) = if a.x <= b.x { (a, b) } else { (b, a) };
+    // Picked by index, not by a branch: which disc of a pair lies left is not predictable.
+    let both = [a, b];
+    let i = usize::from(b.x < a.x);
+    let (a, b) = (both[i], both[1 - i]);
     (a, b, [b.x - a.x, b.y - a.y])
 }
 
