@@ -34,12 +34,10 @@ impl Entry {
     }
 }
 
-/// `⌊v⌋` as an integer (for |v| < 2^63), without a call to `f64::floor` (a library call on
-/// baseline x86-64).
+/// `⌊v⌋` as an integer (for |v| < 2^63).
 #[inline]
 pub(super) fn floor(v: f64) -> i64 {
-    let t = v as i64;
-    t - i64::from(t as f64 > v)
+    v.floor() as i64
 }
 
 /// The unwrapped columns `q0..=q1` of a periodic grid `ncols` wide as (column in
