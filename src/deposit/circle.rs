@@ -39,10 +39,12 @@ pub struct PairAxis {
 
 /// Discs `a`, `b`, the left one first, and the vector from its centre to the other's.
 fn left_first(a: Disc, b: Disc) -> (Disc, Disc, [f64; 2]) {
-    // Picked by index, not by a branch: which disc of a pair lies left is not predictable.
-    let both = [a, b];
-    let i = usize::from(b.x < a.x);
-    let (a, b) = (both[i], both[1 - i]);
+    // Which disc of a pair lies left is not predictable: a conditional move, not a branch.
+    let swap = b.x < a.x;
+    let (a, b) = (
+        std::hint::select_unpredictable(swap, b, a),
+        std::hint::select_unpredictable(swap, a, b),
+    );
     (a, b, [b.x - a.x, b.y - a.y])
 }
 
@@ -121,7 +123,8 @@ pub fn is_stable(p: [f64; 2], a: Disc, b: Disc) -> bool {
 
 /// [`is_stable`] given the two contact points.
 pub fn is_stable_on(p: [f64; 2], ca: [f64; 2], cb: [f64; 2]) -> bool {
-    ca[1] < p[1] && cb[1] < p[1] && ca[0].min(cb[0]) < p[0] && p[0] < ca[0].max(cb[0])
+    // `&`: one branch on the result, not one per test.
+    (ca[1] < p[1]) & (cb[1] < p[1]) & (ca[0].min(cb[0]) < p[0]) & (p[0] < ca[0].max(cb[0]))
 }
 
 /// Half-width of the interval of floor positions (centre at height `r`) that disc `l` excludes

@@ -305,7 +305,8 @@ pub fn initial_exclusion(
     let (x_lo, x_hi) = (a.x.min(b.x), a.x.max(b.x));
     exclude_where(&mut ex, &splits, |r| {
         frame.site(r).is_none_or(|p| {
-            !(a.y < p[1] && b.y < p[1] && x_lo < p[0] && p[0] < x_hi) || p[1] < r - depth
+            // `&`, `|`: one branch on the result, not one per test (none is predictable).
+            !((a.y < p[1]) & (b.y < p[1]) & (x_lo < p[0]) & (p[0] < x_hi)) | (p[1] < r - depth)
         })
     });
     ex

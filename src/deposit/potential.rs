@@ -507,6 +507,8 @@ pub struct Potential {
     /// Angles on front discs' dilated circles (at r_min) known to lie on bounded faces.
     bounded: Bounded,
     bins: Vec<Bin>,
+    /// The bins' edges in radius, ascending: bin `i` is `[edges[i], edges[i + 1]]`.
+    edges: Vec<f64>,
     pairs: Vec<Pair>,
     /// Generation of each pair slot, bumped when its pair dies: a queue entry of another
     /// generation is stale. Kept apart from the pairs so that discarding stale entries reads
@@ -559,6 +561,11 @@ impl Potential {
                 };
                 Bin::new(lo, hi)
             })
+            .collect::<Vec<_>>();
+        let edges = bins
+            .iter()
+            .map(Bin::lo)
+            .chain([bins[nb - 1].hi()])
             .collect();
         Self {
             width,
@@ -580,6 +587,7 @@ impl Potential {
             floor_tries: floor_tries(width, r_max),
             bounded: Bounded::default(),
             bins,
+            edges,
             pairs: Vec::new(),
             gens: Vec::new(),
             free_slots: Vec::new(),
@@ -1281,11 +1289,14 @@ impl Potential {
             list.push((slot, gen));
         }
         // Bins wholly outside [first, last] have no allowed radius.
-        for bin in self
-            .bins
-            .iter_mut()
-            .filter(|b| b.hi() >= first && b.lo() <= last)
-        {
+        // The bins `[lo, hi]` with `hi >= first` and `lo <= last`, counted without a branch per
+        // bin (where the run starts and ends is not predictable).
+        let start = self.edges[1..].iter().filter(|&&hi| hi < first).count();
+        let end = self.edges[..self.bins.len()]
+            .iter()
+            .filter(|&&lo| lo <= last)
+            .count();
+        for bin in &mut self.bins[start..end.max(start)] {
             bin.pending.push((slot, gen));
             self.pushed += 1;
         }
