@@ -123,8 +123,7 @@ pub fn is_stable(p: [f64; 2], a: Disc, b: Disc) -> bool {
 
 /// [`is_stable`] given the two contact points.
 pub fn is_stable_on(p: [f64; 2], ca: [f64; 2], cb: [f64; 2]) -> bool {
-    // `&`: one branch on the result, not one per test.
-    (ca[1] < p[1]) & (cb[1] < p[1]) & (ca[0].min(cb[0]) < p[0]) & (p[0] < ca[0].max(cb[0]))
+    ca[1] < p[1] && cb[1] < p[1] && ca[0].min(cb[0]) < p[0] && p[0] < ca[0].max(cb[0])
 }
 
 /// Half-width of the interval of floor positions (centre at height `r`) that disc `l` excludes

@@ -312,14 +312,15 @@ impl RandomFall {
             // A disc whose bounding square misses the rectangle touches no point of the arc.
             self.grid.images_in_rect(xs, ys, &mut self.seen);
             for &e in &self.seen {
-                if e.same_image(&on) {
-                    continue;
-                }
                 let (o, big_o) = ([e.disc.x, e.disc.y], e.disc.r + r);
-                if let Some([nx, ny, len, t]) = plane {
-                    if nx * (o[0] - c[0]) + ny * (o[1] - c[1]) + big_o * len < t {
-                        continue;
-                    }
+                // The disc rolled on (in every chunk's list), and the discs the chord screens
+                // off: one branch for both tests (`|`), neither being predictable.
+                let own = e.same_image(&on);
+                let screened = plane.is_some_and(|[nx, ny, len, t]| {
+                    nx * (o[0] - c[0]) + ny * (o[1] - c[1]) + big_o * len < t
+                });
+                if own | screened {
+                    continue;
                 }
                 let Some(w) = circle::entry_direction(c, big, o, big_o, turn) else {
                     continue;
