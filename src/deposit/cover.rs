@@ -177,10 +177,10 @@ impl CoverGrid {
     }
 
     /// Replace the contents of `out` with every image whose bounding square meets the
-    /// rectangle `x × y` (edges included, up to rounding), each once: row by row from the bottom, cells left
-    /// to right, newest listing first. Branch-free per listing (whether it is kept is not
-    /// predictable): each is written to the end of `out`, and the tests decide only whether
-    /// that slot stays.
+    /// rectangle `x × y` (edges included, up to rounding), each once: row by row from the
+    /// bottom, cells left to right, newest listing first. Branch-free per listing (whether it
+    /// is kept is not predictable): each is written to the end of `out`, and the tests decide
+    /// only whether that slot stays.
     pub fn images_in_rect(&self, x: [f64; 2], y: [f64; 2], out: &mut Vec<Entry>) {
         out.clear();
         let p1 = self.row(y[1]).min(self.rows - 1);
