@@ -149,13 +149,22 @@ impl CoverGrid {
         grid::columns(q0, q1, self.ncols)
     }
 
+    /// The listings of cell `(row, col)`, newest first, as (disc id, flags).
+    fn listings(&self, row: i64, col: i64) -> impl Iterator<Item = (u32, u8)> + '_ {
+        let mut link = self.head[(row * self.ncols + col) as usize];
+        std::iter::from_fn(move || {
+            (link != NIL).then(|| {
+                let Link { id, next, flags } = self.links[link as usize];
+                link = next;
+                (id, flags)
+            })
+        })
+    }
+
     /// Call `f` for every image listed in cell `(row, col)`, seen from lap `lap`, whose
     /// listing flags include all of `need`.
     fn visit(&self, row: i64, (col, lap): (i64, i64), need: u8, f: &mut impl FnMut(Entry)) {
-        let mut link = self.head[(row * self.ncols + col) as usize];
-        while link != NIL {
-            let Link { id, next, flags } = self.links[link as usize];
-            link = next;
+        for (id, flags) in self.listings(row, col) {
             if flags & need == need {
                 f(Entry {
                     id,
@@ -196,10 +205,7 @@ impl CoverGrid {
             let need_row = if row == p0 { 0 } else { FIRST_ROW };
             for (i, (col, lap)) in columns.clone().enumerate() {
                 let need = need_row | if i == 0 { 0 } else { FIRST_COL };
-                let mut link = self.head[(row * self.ncols + col) as usize];
-                while link != NIL {
-                    let Link { id, next, flags } = self.links[link as usize];
-                    link = next;
+                for (id, flags) in self.listings(row, col) {
                     let disc = self.image(id, lap, flags);
                     let keep = (flags & need == need)
                         & ((disc.x - mid[0]).abs() <= disc.r + half[0])
@@ -251,6 +257,7 @@ impl CoverGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     fn disc(x: f64, y: f64, r: f64) -> Disc {
         Disc { x, y, r }
@@ -298,6 +305,42 @@ mod tests {
             .map(|e| e.1)
             .collect();
         assert_eq!(xs, vec![-1.5, 0.5, 2.5]);
+    }
+
+    proptest! {
+        /// `images_in_rect` reports exactly the images, each once, whose bounding squares meet
+        /// the rectangle, as a scan of every image of every disc finds them, in boxes from
+        /// under two cells wide (the columns wrap) to many.
+        #[test]
+        fn images_in_rect_are_every_image_meeting_the_rectangle(
+            width in 1.5f64..12.0,
+            cell in 0.1f64..1.0,
+            discs in proptest::collection::vec((0.0f64..1.0, 0.0f64..6.0, 0.02f64..0.6), 1..40),
+            (x0, w, y0, h) in (-3.0f64..15.0, 0.0f64..3.0, -1.0f64..7.0, 0.0f64..3.0),
+        ) {
+            let mut g = CoverGrid::new(width, cell, &[]);
+            // Discs rest on or above the floor (centre at least a radius up).
+            for &(u, y, r) in &discs {
+                g.insert(disc(u * width, r + y, r));
+            }
+            let (x, y) = ([x0, x0 + w], [y0, y0 + h]);
+            let (mid, half) = ([x0 + 0.5 * w, y0 + 0.5 * h], [0.5 * w, 0.5 * h]);
+            let mut want = Vec::new();
+            for (id, d) in g.discs.iter().enumerate() {
+                for lap in -20..=20 {
+                    let xi = d.x + lap as f64 * width;
+                    // Away from the edges by more than rounding, so both tests agree.
+                    let gap_x = (xi - mid[0]).abs() - (d.r + half[0]);
+                    let gap_y = (d.y - mid[1]).abs() - (d.r + half[1]);
+                    prop_assume!(gap_x.abs() > 1e-9 && gap_y.abs() > 1e-9);
+                    if gap_x < 0.0 && gap_y < 0.0 {
+                        want.push((id as u32, xi));
+                    }
+                }
+            }
+            want.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+            prop_assert_eq!(ids_in(&g, x, y), want);
+        }
     }
 
     #[test]

@@ -1288,9 +1288,9 @@ impl Potential {
             }
             list.push((slot, gen));
         }
-        // Bins wholly outside [first, last] have no allowed radius.
-        // The bins `[lo, hi]` with `hi >= first` and `lo <= last`, counted without a branch per
-        // bin (where the run starts and ends is not predictable).
+        // Only the bins `[lo, hi]` with `hi >= first` and `lo <= last` hold an allowed radius:
+        // a run, found by counting without a branch per bin (where it starts and ends is not
+        // predictable).
         let start = self.edges[1..].iter().filter(|&&hi| hi < first).count();
         let end = self.edges[..self.bins.len()]
             .iter()
