@@ -42,10 +42,15 @@
 //!   the parts of r's bin that hold r, and tested exactly (site, stability, overlap with front
 //!   discs within 1e−9·d_min). Reachability (by walking) is decided only for the lowest free,
 //!   stable site found, once the next bound exceeds its height; the search stops at the first
-//!   reachable one. A blocker found on the way is
-//!   turned into an excluded radius interval for that pair, and so is an unreachable site (up
-//!   to the pair's first blocker above it: `Potential::exclude_unreachable`); a pair left no
-//!   radius dies at once, so its entries in other bins go stale.
+//!   reachable one. A blocker found on the way is turned into an excluded radius interval for
+//!   that pair, and so is an unreachable site (up to the pair's first blocker above it:
+//!   `Potential::exclude_unreachable`); a pair left no radius dies at once, so its entries in
+//!   other bins go stale.
+//! - **Walked bins.** A bin searched rarely (large discs: a search pops about 1.75 entries
+//!   per placement since the bin's last one, most of them pairs blocked below the surface) is
+//!   searched instead by walking one period of the unbounded face's boundary, where circles
+//!   meet at every reachable site ([`Potential::walk_sites`]); its candidates go through the
+//!   same test loop, and no pair is filed in that bin any more.
 
 use super::circle::{self, PairAxis, PairFrame, TOP};
 use super::floor;
@@ -106,6 +111,17 @@ const DEAD_SCAN: usize = 8;
 const PURGE_EVERY: usize = 512;
 /// Most placements between two purges.
 const PURGE_MAX: usize = 16_384;
+/// A bin is searched by walking the boundary of the unbounded face
+/// ([`Potential::walk_sites`]) once, on average, more than `WALK_PER_FRONT` searches per front
+/// disc pass between two of its searches. Popping a bin's queues costs about 1.75 entries per
+/// search since its last one (the pairs made meanwhile, mostly blocked below the surface), a
+/// walk about as much as 0.4 entries per front disc (10^5 discs, s = 0.97, L = 100 d_max: a
+/// walk 155 µs for 290 circles, a queue search of a disc above 0.9 r_max 960 µs for 2,230
+/// entries). Of 0.35, 0.5 and 0.8, 0.5 ran the fewest instructions at 10^5 discs (4.5 % fewer
+/// than never walking; at L = 400 no bin is walked).
+const WALK_PER_FRONT: f64 = 0.5;
+/// Searches of a bin before it may be walked ([`WALK_PER_FRONT`]).
+const WALK_MIN_SEARCHES: usize = 8;
 
 /// Whether dead queue entries are purged after a placement: `since` placements since the
 /// last purge, `pushed` entries pushed since then, `held` entries that purge left.
@@ -301,6 +317,11 @@ struct Bin {
     /// radius in the bin). At 10^5 discs, s = 0.97, a third of the pending pairs die first
     /// and 38 % of the others are left no radius: 45 % fewer keys, 36 % as many entries.
     pending: Vec<(u32, u16)>,
+    /// Searches of the bin so far.
+    searches: usize,
+    /// Whether the bin is searched by walking the boundary of the unbounded face instead
+    /// ([`Potential::walk_sites`]): its queues then hold only a search's candidates.
+    walked: bool,
 }
 
 impl Bin {
@@ -321,6 +342,8 @@ impl Bin {
         Self {
             parts,
             pending: Vec::new(),
+            searches: 0,
+            walked: false,
         }
     }
 
@@ -402,6 +425,8 @@ struct Scratch {
     arcs: Vec<(f64, f64)>,
     /// Front discs that may block a pair found unreachable.
     blockers: Vec<Disc>,
+    /// Circles of a boundary walk ([`Potential::walk_sites`]): id and image.
+    circles: Vec<(u32, Disc)>,
 }
 
 /// What testing a pair at one radius found.
@@ -476,12 +501,12 @@ pub struct Potential {
     tol: f64,
     discs: Vec<Disc>,
     /// For each disc, while it is in the front, the index in `lists` of the pairs (slot,
-    /// generation) made with it; [`NOT_FRONT`] once it left. Its pairs die when it leaves,
+    /// the other disc, generation) made with it; [`NOT_FRONT`] once it left. Its pairs die when it leaves,
     /// so that no search or purge ever has to look for pairs with a disc out of the front.
     links: Vec<u32>,
     /// Lists of the pairs of front discs (some since dead by the other disc leaving: a list
     /// drops those before it grows), and the indices of the free ones.
-    lists: Vec<Vec<(u32, u16)>>,
+    lists: Vec<Vec<(u32, u32, u16)>>,
     free_lists: Vec<u32>,
     front: Grid,
     /// Smallest radius found with no free, reachable floor: none for it or any larger radius
@@ -521,6 +546,10 @@ pub struct Potential {
     free_slots: Vec<u32>,
     /// Placements since the last purge.
     since_purge: usize,
+    /// Searches on pairs so far.
+    searches: usize,
+    /// [`WALK_PER_FRONT`] (∞ in tests that compare with never walking).
+    walk_per_front: f64,
     /// Queue entries (heap entries and pending pairs) pushed since the last purge.
     pushed: usize,
     /// Queue entries the last purge left.
@@ -592,6 +621,8 @@ impl Potential {
             gens: Vec::new(),
             free_slots: Vec::new(),
             since_purge: 0,
+            searches: 0,
+            walk_per_front: WALK_PER_FRONT,
             pushed: 0,
             held: 0,
             scratch: Scratch::default(),
@@ -1098,6 +1129,10 @@ impl Potential {
 
     fn place_on_pair(&mut self, r: f64) -> Option<Placement> {
         let b = self.bin_of(r);
+        self.count_search(b);
+        if self.bins[b].walked && !self.walk_sites(r, b) {
+            self.unwalk(b);
+        }
         let path = self.bins[b].path(r);
         self.key_pending(b);
         // Free, stable sites popped so far whose reachability is not yet decided, lowest first
@@ -1161,8 +1196,15 @@ impl Potential {
                 }
             }
         }
-        self.bins[b].put_back(&kept, &raised);
-        self.pushed += raised.len();
+        if self.bins[b].walked {
+            for part in &mut self.bins[b].parts {
+                part.heap.clear();
+                part.kept.clear();
+            }
+        } else {
+            self.bins[b].put_back(&kept, &raised);
+            self.pushed += raised.len();
+        }
         found.clear();
         kept.clear();
         raised.clear();
@@ -1179,11 +1221,133 @@ impl Potential {
         })
     }
 
+    /// Count a search in bin `b`. Once the bin is searched rarely enough that popping its
+    /// queues would cost more than walking the boundary ([`WALK_PER_FRONT`]), it is walked
+    /// from then on: its queues are dropped and no pair is filed there any more.
+    fn count_search(&mut self, b: usize) {
+        self.searches += 1;
+        let front = self.front.len() as f64;
+        let bin = &mut self.bins[b];
+        bin.searches += 1;
+        if !bin.walked
+            && bin.searches >= WALK_MIN_SEARCHES
+            && self.searches as f64 > self.walk_per_front * front * bin.searches as f64
+        {
+            bin.walked = true;
+            bin.pending = Vec::new();
+            for part in &mut bin.parts {
+                part.heap = BinaryHeap::new();
+                part.kept = VecDeque::new();
+            }
+        }
+    }
+
+    /// Bin `b` is searched by its queues again, with every live pair pending.
+    fn unwalk(&mut self, b: usize) {
+        let mut pending = std::mem::take(&mut self.bins[b].pending);
+        for (m, &l) in self.links.iter().enumerate() {
+            if l == NOT_FRONT {
+                continue;
+            }
+            for &(slot, _, gen) in &self.lists[l as usize] {
+                if self.gens[slot as usize] == gen && self.pairs[slot as usize].j == m as u32 {
+                    pending.push((slot, gen));
+                }
+            }
+        }
+        self.pushed += pending.len();
+        self.bins[b].pending = pending;
+        self.bins[b].walked = false;
+    }
+
+    /// Fill walked bin `b`'s queue with the candidates for radius `r` along one period of the
+    /// unbounded face's boundary ([`Walker::outer_boundary`]), walked from the highest front
+    /// disc: every free site reachable from above is where two of its circles meet. The
+    /// candidates are the live pairs of circles met one after the other and one apart (a third
+    /// circle may cut into a site by less than the overlap tolerance, and the walk steps onto
+    /// it) whose site in the walk's frame is stable, each keyed a hair under that site (its
+    /// own frame may round differently), so that the search tests them lowest first as it
+    /// tests popped entries. `false` when the walk stops before a period.
+    fn walk_sites(&mut self, r: f64, b: usize) -> bool {
+        let top = self.front.top();
+        let mut high: Option<(u32, Disc)> = None;
+        // The grid's cells are under 4 r_max tall, so the highest disc's centre lies within
+        // 5 r_max of its top.
+        self.front
+            .for_each_in_band(top - 5.0 * self.r_max, top, 0.0, |e| {
+                let t = e.disc.y + e.disc.r;
+                if high.is_none_or(|(i, h)| t > h.y + h.r || (t == h.y + h.r && e.id < i)) {
+                    high = Some((e.id, e.disc));
+                }
+            });
+        let Some((id, disc)) = high else {
+            return false;
+        };
+        let mut circles = std::mem::take(&mut self.scratch.circles);
+        circles.clear();
+        circles.push((id, disc));
+        let whole = self
+            .walker(r)
+            .outer_boundary(id, disc, |i, d| circles.push((i, d)));
+        let lo = self.bins[b].lo();
+        let mut entries = std::mem::take(&mut self.bins[b].parts[0].kept);
+        for (n, &(ia, a)) in circles.iter().enumerate().take_while(|_| whole) {
+            for &(ic, c) in circles.iter().skip(n + 1).take(2) {
+                let Some(site) =
+                    PairAxis::new(a, c).and_then(|x| PairFrame::with_axis(a, c, x).site(r))
+                else {
+                    continue;
+                };
+                if !circle::is_stable(site, a, c) || site[1] < r - self.tol {
+                    continue;
+                }
+                let Some(slot) = self.pair_of((ia, a), (ic, c)) else {
+                    continue;
+                };
+                let low = site[1] - 1e-9 * (1.0 + site[1].abs()) - (r - lo);
+                entries.push_back(Entry2 {
+                    key: key_bits(low),
+                    slot,
+                    gen: self.gens[slot as usize],
+                    ver: self.pairs[slot as usize].excluded.version(),
+                });
+            }
+        }
+        entries.make_contiguous().sort_unstable();
+        self.bins[b].parts[0].kept = entries;
+        self.scratch.circles = circles;
+        whole
+    }
+
+    /// The live pair of the front discs `ia` and `ic` at the images `a` and `c` (which may be
+    /// two images of one disc), if there is one.
+    fn pair_of(&self, (ia, a): (u32, Disc), (ic, c): (u32, Disc)) -> Option<u32> {
+        let ((j, ja), (k, kc)) = if ia < ic || (ia == ic && a.x < c.x) {
+            ((ia, a), (ic, c))
+        } else {
+            ((ic, c), (ia, a))
+        };
+        let lap = |m: u32, d: Disc| ((d.x - self.discs[m as usize].x) / self.width).round();
+        let shift = lap(k, kc) - lap(j, ja);
+        if (j == k && shift == 0.0) || !self.in_front(j) {
+            return None;
+        }
+        self.lists[self.links[j as usize] as usize]
+            .iter()
+            .find(|&&(slot, other, gen)| {
+                other == k
+                    && self.gens[slot as usize] == gen
+                    && self.pairs[slot as usize].j == j
+                    && lap(k, self.pairs[slot as usize].discs[1]) == shift
+            })
+            .map(|&(slot, _, _)| slot)
+    }
+
     /// Disc `m` left the front: its pairs die.
     fn leave_front(&mut self, m: u32) {
         let l = std::mem::replace(&mut self.links[m as usize], NOT_FRONT);
         let mut list = std::mem::take(&mut self.lists[l as usize]);
-        for (slot, gen) in list.drain(..) {
+        for (slot, _, gen) in list.drain(..) {
             if self.gens[slot as usize] == gen {
                 self.kill(slot);
             }
@@ -1280,13 +1444,13 @@ impl Potential {
             }
         };
         let gen = self.gens[slot as usize];
-        for m in [j, k] {
+        for (m, other) in [(j, k), (k, j)] {
             let list = &mut self.lists[self.links[m as usize] as usize];
             if list.len() == list.capacity() {
                 let gens = &self.gens;
-                list.retain(|&(s, g)| gens[s as usize] == g);
+                list.retain(|&(s, _, g)| gens[s as usize] == g);
             }
-            list.push((slot, gen));
+            list.push((slot, other, gen));
         }
         // Only the bins `[lo, hi]` with `hi >= first` and `lo <= last` hold an allowed radius:
         // a run, found by counting without a branch per bin (where it starts and ends is not
@@ -1297,8 +1461,10 @@ impl Potential {
             .filter(|&&lo| lo <= last)
             .count();
         for bin in &mut self.bins[start..end.max(start)] {
-            bin.pending.push((slot, gen));
-            self.pushed += 1;
+            if !bin.walked {
+                bin.pending.push((slot, gen));
+                self.pushed += 1;
+            }
         }
     }
 
@@ -1532,6 +1698,40 @@ mod tests {
         assert!(purges > 2, "{purges} purges");
     }
 
+    /// Searching the rarely searched bins by walking the boundary of the unbounded face gives
+    /// the same packing, bit for bit, as always popping the queues, over spans, widths and
+    /// seeds where walks happen (fails when a walk misses the pair of the lowest site: checked
+    /// by dropping the candidates whose first circle has the larger id).
+    #[test]
+    fn walked_bins_place_as_the_queues_do() {
+        let mut walks = 0;
+        for (seed, width, span) in [(1, 3.0, 0.97), (2, 5.0, 0.9), (3, 8.0, 0.97), (4, 4.0, 0.6)] {
+            let (r_max, r_min) = (0.1, 0.1 * (1.0 - span));
+            let mut walked = Potential::new(width, r_min, r_max);
+            let mut popped = Potential::new(width, r_min, r_max);
+            popped.walk_per_front = f64::INFINITY;
+            let (mut a, mut b, mut draw) = (
+                rng::from_seed(seed),
+                rng::from_seed(seed),
+                rng::from_seed(seed + 100),
+            );
+            for n in 0..1500 {
+                // Many small discs and a few large ones, as in a wide size distribution.
+                let u = rng::uniform(&mut draw);
+                let r = r_min + (r_max - r_min) * u * u * u;
+                let (p, q) = (walked.place(r, &mut a), popped.place(r, &mut b));
+                let key =
+                    |p: Option<Placement>| p.map(|p| (p.disc.x.to_bits(), p.disc.y.to_bits()));
+                assert_eq!(key(p), key(q), "seed {seed}, disc {n}");
+                if p.is_none() {
+                    break;
+                }
+            }
+            walks += walked.bins.iter().filter(|b| b.walked).count();
+        }
+        assert!(walks > 0, "no bin was walked");
+    }
+
     /// Every pair whose slot is in use has both discs in the front and an allowed radius, every
     /// list of a front disc holds its pairs in use, and no slot is free twice (fails when a
     /// disc leaves the front with a pair still live, when a list drops a live pair, or when a
@@ -1557,7 +1757,8 @@ mod tests {
                     assert!(p.in_front(m), "pair {s} has disc {m} out of the front");
                     let list = &p.lists[p.links[m as usize] as usize];
                     assert!(
-                        list.contains(&(s as u32, p.gens[s])),
+                        list.iter()
+                            .any(|&(t, _, g)| t == s as u32 && g == p.gens[s]),
                         "pair {s} not in the list of {m}"
                     );
                 }

@@ -64,6 +64,10 @@ pub enum Start {
     },
 }
 
+/// The next obstacle a boundary walk enters (`None`: the floor) and the direction, from the
+/// centre of the circle it walks on, of the point where it enters.
+type Ahead = (Option<Entry>, [f64; 2]);
+
 /// Boundary walker for one disc radius over one set of obstacles.
 pub struct Walker<'a> {
     grid: &'a Grid,
@@ -181,6 +185,70 @@ impl<'a> Walker<'a> {
         best
     }
 
+    /// Where the boundary walked clockwise on the dilated circle of disc `id` (image `disc`)
+    /// from diamond angle `t0` first enters another obstacle: the travel to it (a diamond
+    /// angle; ∞ when nothing lies ahead) and the obstacle (`None`: the floor) with the
+    /// direction of the entry point from `disc`'s centre.
+    #[inline(always)]
+    fn next_entry(&self, id: u32, disc: Disc, t0: f64) -> (f64, Option<Ahead>) {
+        let r = self.r;
+        let c = [disc.x, disc.y];
+        let big = disc.r + r;
+        let mut travel = f64::INFINITY;
+        let mut next: Option<Ahead> = None;
+        self.grid.for_each_near(c[0], c[1], big + r, |e| {
+            if e.is_image(id, &disc) {
+                return;
+            }
+            let o = [e.disc.x, e.disc.y];
+            if let Some(w) = circle::entry_direction(c, big, o, e.disc.r + r, Turn::Clockwise) {
+                let d = circle::diamond_sweep(t0, w, Turn::Clockwise);
+                if d < travel {
+                    travel = d;
+                    next = Some((Some(e), w));
+                }
+            }
+        });
+        if let Some(w) = circle::floor_entry_direction(c, big, r, Turn::Clockwise) {
+            let d = circle::diamond_sweep(t0, w, Turn::Clockwise);
+            if d < travel {
+                travel = d;
+                next = Some((None, w));
+            }
+        }
+        (travel, next)
+    }
+
+    /// The circles of one period of the unbounded face's boundary, walked clockwise (to the
+    /// right) from the top of the dilated circle of disc `id` (image `disc`), which must be the
+    /// highest: `visit(id, image)` for each circle entered in turn, the last being `disc`'s
+    /// image one box width to the right. Every free site reachable from above lies on this
+    /// boundary, where two of its circles meet. `false` when the walk stops before: the
+    /// boundary runs onto the floor, or the walk exceeds its step limit.
+    pub fn outer_boundary(&self, id: u32, disc: Disc, mut visit: impl FnMut(u32, Disc)) -> bool {
+        let r = self.r;
+        let limit = 4 * self.grid.len() + 64;
+        let (mut on, mut image, mut t0) = (id, disc, circle::TOP);
+        for _ in 0..limit {
+            let (_, next) = self.next_entry(on, image, t0);
+            let Some((Some(e), w)) = next else {
+                return false;
+            };
+            visit(e.id, e.disc);
+            if e.id == id && (e.disc.x - disc.x - self.width).abs() < 1e-9 * self.width {
+                return true;
+            }
+            let big = image.r + r;
+            let q = [image.x + big * w[0], image.y + big * w[1]];
+            (on, image, t0) = (
+                e.id,
+                e.disc,
+                circle::diamond([q[0] - e.disc.x, q[1] - e.disc.y]),
+            );
+        }
+        false
+    }
+
     /// Walk the boundary from `start`; `visit(id, t)` for each circle passed, with its id and
     /// the diamond angle of the middle of the stretch walked on it.
     pub fn walk(&self, start: Start, visit: impl FnMut(u32, f64)) -> Reach {
@@ -234,32 +302,7 @@ impl<'a> Walker<'a> {
                     // Travel along the circle is measured in diamond angles, so a step calls no
                     // trigonometric function.
                     let t0 = circle::diamond(dir);
-                    // The first entry ahead: its travel (a diamond angle), its obstacle (`None`:
-                    // the floor) and its direction.
-                    let mut travel = f64::INFINITY;
-                    let mut next: Option<(Option<Entry>, [f64; 2])> = None;
-                    self.grid.for_each_near(c[0], c[1], big + r, |e| {
-                        if e.is_image(id, &disc) {
-                            return;
-                        }
-                        let o = [e.disc.x, e.disc.y];
-                        if let Some(w) =
-                            circle::entry_direction(c, big, o, e.disc.r + r, Turn::Clockwise)
-                        {
-                            let d = circle::diamond_sweep(t0, w, Turn::Clockwise);
-                            if d < travel {
-                                travel = d;
-                                next = Some((Some(e), w));
-                            }
-                        }
-                    });
-                    if let Some(w) = circle::floor_entry_direction(c, big, r, Turn::Clockwise) {
-                        let d = circle::diamond_sweep(t0, w, Turn::Clockwise);
-                        if d < travel {
-                            travel = d;
-                            next = Some((None, w));
-                        }
-                    }
+                    let (travel, next) = self.next_entry(id, disc, t0);
                     let len = travel.min(4.0);
                     visit(id, t0 - 0.5 * len);
                     let to_top = circle::diamond_ccw(circle::TOP, t0);
@@ -409,6 +452,26 @@ mod tests {
             Reach::Pocket
         );
         assert!(visited.len() <= 4, "{visited:?}");
+    }
+
+    /// A row of four touching discs across a periodic box 4 wide: one period of the boundary
+    /// from the top of disc 0 meets discs 1, 2, 3 and disc 0's image one width to the right.
+    /// With a gap between two of them wide enough for the disc, the boundary runs onto the
+    /// floor and the walk says so.
+    #[test]
+    fn the_outer_boundary_is_one_period_of_circles() {
+        let row =
+            |xs: &[f64]| -> Vec<Disc> { xs.iter().map(|&x| Disc { x, y: 0.5, r: 0.5 }).collect() };
+        let discs = row(&[0.5, 1.5, 2.5, 3.5]);
+        let g = grid(&discs, 4.0);
+        let w = Walker::new(&g, 4.0, 0.1, 0.5);
+        let mut met = Vec::new();
+        assert!(w.outer_boundary(0, discs[0], |id, d| met.push((id, d.x))));
+        assert_eq!(met, vec![(1, 1.5), (2, 2.5), (3, 3.5), (0, 4.5)]);
+        let discs = row(&[0.5, 2.5]);
+        let g = grid(&discs, 4.0);
+        let w = Walker::new(&g, 4.0, 0.1, 0.5);
+        assert!(!w.outer_boundary(0, discs[0], |_, _| {}));
     }
 
     /// A ring of eight discs whose gaps a disc of radius 0.05 cannot pass: its inside is a
