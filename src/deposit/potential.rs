@@ -500,13 +500,15 @@ pub struct Potential {
     r_max: f64,
     tol: f64,
     discs: Vec<Disc>,
-    /// For each disc, while it is in the front, the index in `lists` of the pairs (slot,
-    /// the other disc, generation) made with it; [`NOT_FRONT`] once it left. Its pairs die when it leaves,
-    /// so that no search or purge ever has to look for pairs with a disc out of the front.
+    /// For each disc, while it is in the front, the index in `lists` of the pairs made with it
+    /// (slot, the other disc's id modulo 2^16, generation: 8 bytes, so that a boundary walk
+    /// finds a pair in the list without reading the pairs of other discs); [`NOT_FRONT`] once
+    /// it left. Its pairs die when it leaves, so that no search or purge ever has to look for
+    /// pairs with a disc out of the front.
     links: Vec<u32>,
     /// Lists of the pairs of front discs (some since dead by the other disc leaving: a list
     /// drops those before it grows), and the indices of the free ones.
-    lists: Vec<Vec<(u32, u32, u16)>>,
+    lists: Vec<Vec<(u32, u16, u16)>>,
     free_lists: Vec<u32>,
     front: Grid,
     /// Smallest radius found with no free, reachable floor: none for it or any larger radius
@@ -1335,10 +1337,11 @@ impl Potential {
         self.lists[self.links[j as usize] as usize]
             .iter()
             .find(|&&(slot, other, gen)| {
-                other == k
+                let p = &self.pairs[slot as usize];
+                other == k as u16
                     && self.gens[slot as usize] == gen
-                    && self.pairs[slot as usize].j == j
-                    && lap(k, self.pairs[slot as usize].discs[1]) == shift
+                    && (p.j, p.k) == (j, k)
+                    && lap(k, p.discs[1]) == shift
             })
             .map(|&(slot, _, _)| slot)
     }
@@ -1450,7 +1453,7 @@ impl Potential {
                 let gens = &self.gens;
                 list.retain(|&(s, _, g)| gens[s as usize] == g);
             }
-            list.push((slot, other, gen));
+            list.push((slot, other as u16, gen));
         }
         // Only the bins `[lo, hi]` with `hi >= first` and `lo <= last` hold an allowed radius:
         // a run, found by counting without a branch per bin (where it starts and ends is not
