@@ -115,10 +115,10 @@ const PURGE_MAX: usize = 16_384;
 /// ([`Potential::walk_sites`]) once, on average, more than `WALK_PER_FRONT` searches per front
 /// disc pass between two of its searches. Popping a bin's queues costs about 1.75 entries per
 /// search since its last one (the pairs made meanwhile, mostly blocked below the surface), a
-/// walk about as much as 0.4 entries per front disc (10^5 discs, s = 0.97, L = 100 d_max: a
-/// walk 155 µs for 290 circles, a queue search of a disc above 0.9 r_max 960 µs for 2,230
-/// entries). Of 0.35, 0.5 and 0.8, 0.5 ran the fewest instructions at 10^5 discs (4.5 % fewer
-/// than never walking; at L = 400 no bin is walked).
+/// walk about as much as half an entry per front disc (10^5 discs, s = 0.97, L = 100 d_max,
+/// 750 front discs: a walk 155 µs for 290 circles, a queue search of a disc above 0.9 r_max
+/// 960 µs for 2,230 entries). Of 0.35, 0.5 and 0.8, 0.5 ran the fewest instructions at 10^5
+/// discs (4.6 % fewer than never walking; at L = 400 no bin is walked).
 const WALK_PER_FRONT: f64 = 0.5;
 /// Searches of a bin before it may be walked ([`WALK_PER_FRONT`]).
 const WALK_MIN_SEARCHES: usize = 8;
