@@ -116,9 +116,10 @@ const PURGE_MAX: usize = 16_384;
 /// disc pass between two of its searches. Popping a bin's queues costs about 1.75 entries per
 /// search since its last one (the pairs made meanwhile, mostly blocked below the surface), a
 /// walk about as much as half an entry per front disc (10^5 discs, s = 0.97, L = 100 d_max,
-/// 750 front discs: a walk 155 µs for 290 circles, a queue search of a disc above 0.9 r_max
-/// 960 µs for 2,230 entries). Of 0.35, 0.5 and 0.8, 0.5 ran the fewest instructions at 10^5
-/// discs (4.6 % fewer than never walking; at L = 400 no bin is walked).
+/// 750 front discs: a walk of the circles alone 155 µs for 290 circles, a queue search of a disc above 0.9 r_max
+/// 960 µs for 2,230 entries). 0.5 ran fewer instructions than 0.35 at 10^5 discs (8.345
+/// against 8.414·10^9) and than 0.8 at 3·10^4 (2.633 against 2.670·10^9); 4.6 % fewer than
+/// never walking at 10^5; at L = 400 no bin is walked.
 const WALK_PER_FRONT: f64 = 0.5;
 /// Searches of a bin before it may be walked ([`WALK_PER_FRONT`]).
 const WALK_MIN_SEARCHES: usize = 8;
@@ -1244,19 +1245,19 @@ impl Potential {
         }
     }
 
-    /// Bin `b` is searched by its queues again, with every live pair pending.
+    /// Bin `b` is searched by its queues again, with every live pair pending: read from the
+    /// front discs' pair lists (a list left by a disc is empty), each pair once.
     fn unwalk(&mut self, b: usize) {
-        let mut pending = std::mem::take(&mut self.bins[b].pending);
-        for (m, &l) in self.links.iter().enumerate() {
-            if l == NOT_FRONT {
-                continue;
-            }
-            for &(slot, _, gen) in &self.lists[l as usize] {
-                if self.gens[slot as usize] == gen && self.pairs[slot as usize].j == m as u32 {
-                    pending.push((slot, gen));
-                }
-            }
-        }
+        let gens = &self.gens;
+        let mut pending: Vec<(u32, u16)> = self
+            .lists
+            .iter()
+            .flatten()
+            .filter(|&&(slot, _, gen)| gens[slot as usize] == gen)
+            .map(|&(slot, _, gen)| (slot, gen))
+            .collect();
+        pending.sort_unstable();
+        pending.dedup();
         self.pushed += pending.len();
         self.bins[b].pending = pending;
         self.bins[b].walked = false;
@@ -1291,9 +1292,13 @@ impl Potential {
         let whole = self
             .walker(r)
             .outer_boundary(id, disc, |i, d| circles.push((i, d)));
+        if !whole {
+            self.scratch.circles = circles;
+            return false;
+        }
         let lo = self.bins[b].lo();
         let mut entries = std::mem::take(&mut self.bins[b].parts[0].kept);
-        for (n, &(ia, a)) in circles.iter().enumerate().take_while(|_| whole) {
+        for (n, &(ia, a)) in circles.iter().enumerate() {
             for &(ic, c) in circles.iter().skip(n + 1).take(2) {
                 let Some(site) =
                     PairAxis::new(a, c).and_then(|x| PairFrame::with_axis(a, c, x).site(r))
@@ -1318,7 +1323,7 @@ impl Potential {
         entries.make_contiguous().sort_unstable();
         self.bins[b].parts[0].kept = entries;
         self.scratch.circles = circles;
-        whole
+        true
     }
 
     /// The live pair of the front discs `ia` and `ic` at the images `a` and `c` (which may be
@@ -1704,7 +1709,9 @@ mod tests {
     /// Searching the rarely searched bins by walking the boundary of the unbounded face gives
     /// the same packing, bit for bit, as always popping the queues, over spans, widths and
     /// seeds where walks happen (fails when a walk misses the pair of the lowest site: checked
-    /// by dropping the candidates whose first circle has the larger id).
+    /// by dropping the candidates whose first circle has the larger id). Halfway, the walking
+    /// engine stops walking and its walked bins go back to their queues ([`Potential::unwalk`],
+    /// as after a walk that stops early): it must go on placing as the other does.
     #[test]
     fn walked_bins_place_as_the_queues_do() {
         let mut walks = 0;
@@ -1719,6 +1726,15 @@ mod tests {
                 rng::from_seed(seed + 100),
             );
             for n in 0..1500 {
+                if n == 750 {
+                    walks += walked.bins.iter().filter(|b| b.walked).count();
+                    walked.walk_per_front = f64::INFINITY;
+                    for b in 0..walked.bins.len() {
+                        if walked.bins[b].walked {
+                            walked.unwalk(b);
+                        }
+                    }
+                }
                 // Many small discs and a few large ones, as in a wide size distribution.
                 let u = rng::uniform(&mut draw);
                 let r = r_min + (r_max - r_min) * u * u * u;
@@ -1730,7 +1746,6 @@ mod tests {
                     break;
                 }
             }
-            walks += walked.bins.iter().filter(|b| b.walked).count();
         }
         assert!(walks > 0, "no bin was walked");
     }
