@@ -549,8 +549,6 @@ pub struct Potential {
     free_slots: Vec<u32>,
     /// Placements since the last purge.
     since_purge: usize,
-    /// Searches on pairs so far.
-    searches: usize,
     /// [`WALK_PER_FRONT`] (∞ in tests that compare with never walking).
     walk_per_front: f64,
     /// Queue entries (heap entries and pending pairs) pushed since the last purge.
@@ -624,7 +622,6 @@ impl Potential {
             gens: Vec::new(),
             free_slots: Vec::new(),
             since_purge: 0,
-            searches: 0,
             walk_per_front: WALK_PER_FRONT,
             pushed: 0,
             held: 0,
@@ -1200,10 +1197,9 @@ impl Potential {
             }
         }
         if self.bins[b].walked {
-            for part in &mut self.bins[b].parts {
-                part.heap.clear();
-                part.kept.clear();
-            }
+            // A walked bin's queues hold only this search's candidates (no pair is pending or
+            // filed there), all in the root part's sorted queue.
+            self.bins[b].parts[0].kept.clear();
         } else {
             self.bins[b].put_back(&kept, &raised);
             self.pushed += raised.len();
@@ -1228,13 +1224,13 @@ impl Potential {
     /// queues would cost more than walking the boundary ([`WALK_PER_FRONT`]), it is walked
     /// from then on: its queues are dropped and no pair is filed there any more.
     fn count_search(&mut self, b: usize) {
-        self.searches += 1;
+        self.bins[b].searches += 1;
+        let searches: usize = self.bins.iter().map(|bin| bin.searches).sum();
         let front = self.front.len() as f64;
         let bin = &mut self.bins[b];
-        bin.searches += 1;
         if !bin.walked
             && bin.searches >= WALK_MIN_SEARCHES
-            && self.searches as f64 > self.walk_per_front * front * bin.searches as f64
+            && searches as f64 > self.walk_per_front * front * bin.searches as f64
         {
             bin.walked = true;
             bin.pending = Vec::new();

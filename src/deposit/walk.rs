@@ -219,6 +219,13 @@ impl<'a> Walker<'a> {
         (travel, next)
     }
 
+    /// The point of disc `disc`'s dilated circle in direction `w` (a unit vector from its
+    /// centre): where the walk leaves it for the next obstacle.
+    fn point_on(&self, disc: Disc, w: [f64; 2]) -> [f64; 2] {
+        let big = disc.r + self.r;
+        [disc.x + big * w[0], disc.y + big * w[1]]
+    }
+
     /// The circles of one period of the unbounded face's boundary, walked clockwise (to the
     /// right) from the top of the dilated circle of disc `id` (image `disc`), which must be the
     /// highest: `visit(id, image)` for each circle entered in turn, the last being `disc`'s
@@ -226,7 +233,6 @@ impl<'a> Walker<'a> {
     /// boundary, where two of its circles meet. `false` when the walk stops before: the
     /// boundary runs onto the floor, or the walk exceeds its step limit.
     pub fn outer_boundary(&self, id: u32, disc: Disc, mut visit: impl FnMut(u32, Disc)) -> bool {
-        let r = self.r;
         let limit = 4 * self.grid.len() + 64;
         let (mut on, mut image, mut t0) = (id, disc, circle::TOP);
         for _ in 0..limit {
@@ -238,8 +244,7 @@ impl<'a> Walker<'a> {
             if e.id == id && (e.disc.x - disc.x - self.width).abs() < 1e-9 * self.width {
                 return true;
             }
-            let big = image.r + r;
-            let q = [image.x + big * w[0], image.y + big * w[1]];
+            let q = self.point_on(image, w);
             (on, image, t0) = (
                 e.id,
                 e.disc,
@@ -335,7 +340,7 @@ impl<'a> Walker<'a> {
                     let Some((obstacle, w)) = next else {
                         return Reach::Pocket;
                     };
-                    let q = [c[0] + big * w[0], c[1] + big * w[1]];
+                    let q = self.point_on(disc, w);
                     pos = match obstacle {
                         Some(e) => Start::Circle {
                             id: e.id,
