@@ -1199,7 +1199,10 @@ impl Potential {
         if self.bins[b].walked {
             // A walked bin's queues hold only this search's candidates (no pair is pending or
             // filed there), all in the root part's sorted queue.
-            self.bins[b].parts[0].kept.clear();
+            let parts = &mut self.bins[b].parts;
+            debug_assert!(parts.iter().all(|p| p.heap.is_empty()));
+            debug_assert!(parts[1..].iter().all(|p| p.kept.is_empty()));
+            parts[0].kept.clear();
         } else {
             self.bins[b].put_back(&kept, &raised);
             self.pushed += raised.len();
