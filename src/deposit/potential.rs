@@ -1506,7 +1506,8 @@ impl Potential {
         let c = [disc.x, disc.y];
         // A free upward ray from the top of the dilated circle (which the ray test also finds
         // covered when a neighbour covers it) proves the disc borders the unbounded face.
-        let mut outer = self.walker(r).free_up(circle::top(c, big), Some((m, disc)));
+        let top_open = self.walker(r).free_up(circle::top(c, big), Some((m, disc)));
+        let mut outer = top_open;
         if outer && !every_arc {
             return false;
         }
@@ -1531,6 +1532,22 @@ impl Potential {
         // arc under the bed may go once around a tunnel before it can say so.
         arcs.sort_by(|a, b| height(0.5 * (b.0 + b.1)).total_cmp(&height(0.5 * (a.0 + a.1))));
         for &(u, v) in &arcs {
+            // The arc through a top already found open faces the open top: a walk from it
+            // starts at that top and answers at once (debug builds check that it does).
+            if top_open && in_arc(TOP, u, v) {
+                debug_assert_eq!(
+                    self.walker(r).walk(
+                        Start::Circle {
+                            id: m,
+                            disc,
+                            dir: circle::undiamond(highest_inner(u, v)),
+                        },
+                        |_, _| {}
+                    ),
+                    Reach::Outer
+                );
+                continue;
+            }
             let seen = self
                 .bounded
                 .get(&m)
