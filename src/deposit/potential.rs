@@ -1531,21 +1531,17 @@ impl Potential {
         // Upper arcs first: they are the likely ones to face the open top, and a walk from an
         // arc under the bed may go once around a tunnel before it can say so.
         arcs.sort_by(|a, b| height(0.5 * (b.0 + b.1)).total_cmp(&height(0.5 * (a.0 + a.1))));
+        // A walk of the arc `(u, v)` starts at its highest point.
+        let start = |u, v| Start::Circle {
+            id: m,
+            disc,
+            dir: circle::undiamond(highest_inner(u, v)),
+        };
         for &(u, v) in &arcs {
             // The arc through a top already found open faces the open top: a walk from it
             // starts at that top and answers at once (debug builds check that it does).
             if top_open && in_arc(TOP, u, v) {
-                debug_assert_eq!(
-                    self.walker(r).walk(
-                        Start::Circle {
-                            id: m,
-                            disc,
-                            dir: circle::undiamond(highest_inner(u, v)),
-                        },
-                        |_, _| {}
-                    ),
-                    Reach::Outer
-                );
+                debug_assert_eq!(self.walker(r).walk(start(u, v), |_, _| {}), Reach::Outer);
                 continue;
             }
             let seen = self
@@ -1557,12 +1553,9 @@ impl Potential {
             }
             let mut visited = std::mem::take(&mut self.scratch.visited);
             visited.clear();
-            let dir = circle::undiamond(highest_inner(u, v));
             let reach = self
                 .walker(r)
-                .walk(Start::Circle { id: m, disc, dir }, |id, t| {
-                    visited.push((id, t))
-                });
+                .walk(start(u, v), |id, t| visited.push((id, t)));
             if reach != Reach::Outer {
                 for &(id, th) in &visited {
                     self.bounded.entry(id).or_default().push(th);
